@@ -1,0 +1,33 @@
+# The baker library (one source file per pipeline stage) and the lucent CLI.
+find_package(TinyGLTF CONFIG REQUIRED)
+find_package(draco CONFIG REQUIRED)
+# CONFIG: CGAL ships a FindOpenMesh module that would shadow OpenMesh's own.
+find_package(OpenMesh CONFIG REQUIRED)
+find_package(CGAL CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+
+add_library(lucent_baker STATIC
+  src/error.cpp
+  src/scene.cpp
+  src/load.cpp
+  src/load_gltf.cpp
+  src/load_openmesh.cpp
+  src/solids.cpp
+  src/check.cpp
+  src/samples.cpp
+  src/write.cpp)
+add_library(lucent::baker ALIAS lucent_baker)
+target_include_directories(lucent_baker PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_link_libraries(lucent_baker
+  PUBLIC lucent::runtime
+  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json)
+target_compile_options(lucent_baker PRIVATE -Wall -Wextra)
+
+add_executable(lucent
+  cli/main.cpp
+  cli/args.cpp
+  cli/cmd_check.cpp
+  cli/cmd_sample.cpp)
+target_link_libraries(lucent PRIVATE lucent::baker)
+target_compile_options(lucent PRIVATE -Wall -Wextra)
+install(TARGETS lucent RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

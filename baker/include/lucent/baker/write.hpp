@@ -1,0 +1,31 @@
+// lucent baker: writing a Scene to the formats lucent reads.
+//
+// write_scene() picks the format from the extension of path:
+//   .glb   glTF 2.0 binary, one buffer (positions, normals, indices).
+//   .gltf  glTF 2.0 JSON with the buffer in "<stem>.bin" beside it.
+//   .obj .off .ply .stl   geometry only; every primitive goes into one mesh.
+//          PLY and STL are binary unless options.ascii is set.
+// Materials carry KHR_materials_volume, KHR_materials_transmission and
+// KHR_materials_ior as the Scene has them. The output is deterministic: the
+// same Scene gives the same bytes.
+//
+// Positions are written as float32 (glTF's type). Text formats print every
+// coordinate with 17 significant digits, so a reader that parses floats or
+// doubles gets back exactly the value written.
+#pragma once
+
+#include "lucent/baker/scene.hpp"
+
+#include <string>
+
+namespace lucent {
+
+struct WriteOptions {
+    bool ascii = false;  // PLY and STL: ASCII instead of binary
+};
+
+// Throws Error(Status::io) when the file cannot be written and
+// Error(Status::unsupported) for an extension it does not write.
+void write_scene(const Scene& scene, const std::string& path, const WriteOptions& options = {});
+
+}  // namespace lucent

@@ -1,0 +1,41 @@
+#include "lucent/baker/scene.hpp"
+
+namespace lucent {
+
+size_t Scene::vertex_count() const {
+    size_t n = 0;
+    for (const Mesh& mesh : meshes)
+        for (const Primitive& prim : mesh.primitives) n += prim.positions.size();
+    return n;
+}
+
+size_t Scene::triangle_count() const {
+    size_t n = 0;
+    for (const Mesh& mesh : meshes)
+        for (const Primitive& prim : mesh.primitives) n += prim.triangle_count();
+    return n;
+}
+
+Vec3 transform_point(const Mat4& m, const Vec3& p) {
+    return {m[0] * p[0] + m[4] * p[1] + m[8] * p[2] + m[12],
+            m[1] * p[0] + m[5] * p[1] + m[9] * p[2] + m[13],
+            m[2] * p[0] + m[6] * p[1] + m[10] * p[2] + m[14]};
+}
+
+double linear_determinant(const Mat4& m) {
+    return m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) +
+           m[8] * (m[1] * m[6] - m[5] * m[2]);
+}
+
+Mat4 multiply(const Mat4& a, const Mat4& b) {
+    Mat4 r{};
+    for (int col = 0; col < 4; ++col)
+        for (int row = 0; row < 4; ++row) {
+            double s = 0.0;
+            for (int k = 0; k < 4; ++k) s += a[k * 4 + row] * b[col * 4 + k];
+            r[col * 4 + row] = s;
+        }
+    return r;
+}
+
+}  // namespace lucent

@@ -1,0 +1,51 @@
+#!/bin/sh
+# Installs what lucent's build, tests and benchmarks need on Debian 12 (bookworm).
+# Idempotent: packages already present are left alone, and `apt-get update` runs
+# only when something is missing. Run as root, or as a user with sudo.
+set -eu
+
+# Build and library dependencies, then test-only tools.
+PACKAGES="
+  cmake make g++ pkg-config ca-certificates
+  libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
+  libopenmesh-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev libstb-dev
+  catch2
+"
+# Node.js runs the glTF validator; any install that provides node and npm will do.
+command -v node >/dev/null 2>&1 || PACKAGES="$PACKAGES nodejs"
+command -v npm >/dev/null 2>&1 || PACKAGES="$PACKAGES npm"
+
+missing=""
+for p in $PACKAGES; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing="$missing $p"
+  fi
+done
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then SUDO="sudo"; else
+    [ -z "$missing" ] || { echo "install-deps: need root to install:$missing" >&2; exit 2; }
+  fi
+fi
+
+if [ -n "$missing" ]; then
+  echo "install-deps: installing:$missing"
+  $SUDO env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+  # shellcheck disable=SC2086
+  $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $missing
+else
+  echo "install-deps: Debian packages present"
+fi
+
+# Khronos glTF-Validator, pinned in tools/gltf-validator/package-lock.json.
+root=$(cd "$(dirname "$0")/.." && pwd)
+tool="$root/tools/gltf-validator"
+stamp="$tool/node_modules/.lucent-stamp"
+if [ ! -f "$stamp" ] || ! cmp -s "$tool/package-lock.json" "$stamp"; then
+  echo "install-deps: installing gltf-validator (npm ci)"
+  (cd "$tool" && npm ci --no-audit --no-fund --loglevel=error)
+  cp "$tool/package-lock.json" "$stamp"
+else
+  echo "install-deps: gltf-validator present"
+fi

@@ -17,3 +17,52 @@ target_compile_definitions(lucent_tests PRIVATE
 add_dependencies(lucent_tests lucent)
 file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/work")
 catch_discover_tests(lucent_tests WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(${LUCENT_DISCOVERED_TESTS} PROPERTIES TIMEOUT 300)
+
+# Khronos glTF-Validator (npm, pinned in tools/gltf-validator) on the samples.
+find_program(LUCENT_NODE node)
+if(LUCENT_NODE)
+  add_test(NAME gltf_validator.samples
+           COMMAND "${LUCENT_NODE}" "${PROJECT_SOURCE_DIR}/scripts/validate-gltf.js"
+                   "${PROJECT_SOURCE_DIR}/samples/cube-cavity.glb"
+                   "${PROJECT_SOURCE_DIR}/samples/torus.glb"
+                   "${PROJECT_SOURCE_DIR}/samples/bottle.glb")
+else()
+  add_test(NAME gltf_validator.samples COMMAND "${CMAKE_COMMAND}" -E false)
+  message(WARNING "node not found: gltf_validator.samples will fail; run scripts/install-deps.sh")
+endif()
+
+# Bad inputs: one file per class with its expected exit code and message.
+file(READ "${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.json" _bad_json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.json")
+string(JSON _bad_count LENGTH "${_bad_json}" cases)
+math(EXPR _bad_last "${_bad_count} - 1")
+foreach(i RANGE ${_bad_last})
+  string(JSON _name GET "${_bad_json}" cases ${i} name)
+  string(JSON _file GET "${_bad_json}" cases ${i} file)
+  string(JSON _exit GET "${_bad_json}" cases ${i} exit)
+  string(JSON _regex GET "${_bad_json}" cases ${i} stderr)
+  set(_args "")
+  string(JSON _nargs ERROR_VARIABLE _no_args LENGTH "${_bad_json}" cases ${i} args)
+  if(NOT _no_args AND _nargs GREATER 0)
+    math(EXPR _alast "${_nargs} - 1")
+    foreach(a RANGE ${_alast})
+      string(JSON _arg GET "${_bad_json}" cases ${i} args ${a})
+      list(APPEND _args "${_arg}")
+    endforeach()
+  endif()
+  string(REPLACE ";" "\\;" _args_escaped "${_args}")
+  add_test(NAME bad_input.${_name}
+           COMMAND "${CMAKE_COMMAND}" "-DCLI=$<TARGET_FILE:lucent>"
+                   "-DFILE=${CMAKE_CURRENT_SOURCE_DIR}/data/bad/${_file}" "-DARGS=${_args_escaped}"
+                   "-DEXIT=${_exit}" "-DREGEX=${_regex}" -P "${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake")
+  set_tests_properties(bad_input.${_name} PROPERTIES TIMEOUT 60)
+endforeach()
+
+# The installed package works for a downstream project.
+add_test(NAME package.consumer
+         COMMAND "${CMAKE_COMMAND}" "-DBUILD_DIR=${PROJECT_BINARY_DIR}" "-DSOURCE_DIR=${PROJECT_SOURCE_DIR}"
+                 "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer" -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake")
+set_tests_properties(package.consumer PROPERTIES TIMEOUT 300)
+
+add_subdirectory(fuzz)

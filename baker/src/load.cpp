@@ -86,6 +86,10 @@ Scene load_scene_from_memory(const uint8_t* data, size_t size, const std::string
 }
 
 Scene load_scene(const std::string& path, const LoadOptions& options) {
+    // Whether the path exists is told before its extension is judged.
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) throw Error(Status::io, "cannot open '" + path + "'");
+    if (S_ISDIR(st.st_mode)) throw Error(Status::io, "'" + path + "' is a directory");
     const size_t slash = path.find_last_of('/');
     const size_t dot = path.find_last_of('.');
     if (dot == std::string::npos || (slash != std::string::npos && dot < slash))

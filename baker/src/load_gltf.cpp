@@ -87,7 +87,48 @@ std::string glb_json_chunk(const uint8_t* data, size_t size) {
     return std::string(reinterpret_cast<const char*>(data + 20), size_t(json_len));
 }
 
-void check_uris(const nlohmann::json& doc, bool have_base_dir) {
+// tinygltf 2.7 refuses index accessors without a bufferView, which is exactly
+// how KHR_draco_mesh_compression primitives declare theirs (the faces come
+// from the Draco stream). Drops "indices" from such primitives; returns true
+// when it changed the document.
+bool drop_draco_indices(nlohmann::json& doc) {
+    bool changed = false;
+    auto meshes = doc.find("meshes");
+    if (meshes == doc.end() || !meshes->is_array()) return false;
+    for (auto& mesh : *meshes) {
+        if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
+        for (auto& prim : mesh["primitives"]) {
+            if (!prim.is_object() || !prim.contains("extensions") || !prim["extensions"].is_object()) continue;
+            if (prim["extensions"].contains("KHR_draco_mesh_compression") && prim.contains("indices")) {
+                prim.erase("indices");
+                changed = true;
+            }
+        }
+    }
+    return changed;
+}
+
+// A GLB with its JSON chunk replaced (the BIN chunk and anything after kept).
+std::vector<uint8_t> replace_glb_json(const uint8_t* data, size_t size, std::string json) {
+    uint32_t old_len;
+    std::memcpy(&old_len, data + 12, 4);
+    while (json.size() % 4) json.push_back(' ');
+    const size_t rest = 20 + size_t(old_len);
+    const uint32_t words[5] = {0x46546C67u /* "glTF" */, 2u, uint32_t(20 + json.size() + (size - rest)),
+                               uint32_t(json.size()), 0x4E4F534Au /* "JSON" */};
+    std::vector<uint8_t> out;
+    out.reserve(20 + json.size() + (size - rest));
+    for (uint32_t w : words)
+        for (int b = 0; b < 4; ++b) out.push_back(uint8_t(w >> (8 * b)));
+    out.insert(out.end(), json.begin(), json.end());
+    out.insert(out.end(), data + rest, data + size);
+    return out;
+}
+
+bool file_exists(const std::string& path, void*);
+
+void check_uris(const nlohmann::json& doc, const std::string& base_dir) {
+    const bool have_base_dir = !base_dir.empty();
     for (const char* key : {"buffers", "images"}) {
         auto it = doc.find(key);
         if (it == doc.end() || !it->is_array()) continue;
@@ -95,8 +136,17 @@ void check_uris(const nlohmann::json& doc, bool have_base_dir) {
             const nlohmann::json& item = (*it)[i];
             if (!item.is_object()) continue;
             auto uri = item.find("uri");
-            if (uri != item.end() && uri->is_string())
-                check_uri(uri->get<std::string>(), std::string(key).substr(0, std::strlen(key) - 1) + " " + std::to_string(i), have_base_dir);
+            if (uri == item.end() || !uri->is_string()) continue;
+            const std::string what = std::string(key).substr(0, std::strlen(key) - 1) + " " + std::to_string(i);
+            const std::string u = uri->get<std::string>();
+            check_uri(u, what, have_base_dir);
+            // A missing buffer is an I/O error (exit 2); tinygltf's own
+            // message would not tell it from a malformed asset. Images are
+            // never needed for a bake.
+            if (std::strcmp(key, "buffers") == 0 && u.rfind("data:", 0) != 0) {
+                const std::string path = base_dir + (base_dir.back() == '/' ? "" : "/") + percent_decode(u);
+                if (!file_exists(path, nullptr)) throw Error(Status::io, what + " file '" + u + "' not found beside the asset");
+            }
         }
     }
 }
@@ -225,7 +275,8 @@ const tinygltf::Accessor& get_accessor(const tinygltf::Model& model, int index, 
 
 // Reads a float-valued accessor (float or normalized/quantized integers) into
 // rows of `components` doubles, applying sparse substitution.
-std::vector<double> read_accessor(const tinygltf::Model& model, int index, int components, const std::string& what) {
+std::vector<double> read_accessor(const tinygltf::Model& model, int index, int components, const std::string& what,
+                                  size_t input_bytes) {
     const tinygltf::Accessor& acc = get_accessor(model, index, what);
     if (type_components(acc.type) != components)
         invalid(what + ": accessor " + std::to_string(index) + " has the wrong type (expected " + std::to_string(components) + " components)");
@@ -233,7 +284,11 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
     if (csize == 0) invalid(what + ": accessor " + std::to_string(index) + " has an invalid componentType " + std::to_string(acc.componentType));
     const size_t elem = csize * size_t(components);
     const ElementView v = view_elements(model, acc.bufferView, acc.byteOffset, acc.count, elem, 0, what);
-    if (acc.count > (size_t(1) << 32)) invalid(what + ": accessor count " + std::to_string(acc.count) + " is too large");
+    // An accessor without a bufferView is all zeros (plus sparse values): no
+    // bytes back its count, so it is held to one element per input byte.
+    if (acc.count > (size_t(1) << 32) || (!v.base && acc.count > input_bytes))
+        invalid(what + ": accessor count " + std::to_string(acc.count) + " is too large for an input of " +
+                std::to_string(input_bytes) + " bytes");
     std::vector<double> out(acc.count * size_t(components), 0.0);
     if (v.base)
         for (size_t i = 0; i < acc.count; ++i)
@@ -406,25 +461,55 @@ Mat4 node_matrix(const tinygltf::Node& node) {
     return multiply(t, multiply(r, s));
 }
 
-void collect_instances(const tinygltf::Model& model, int node_index, const Mat4& parent,
-                       std::vector<char>& on_path, Scene& scene) {
-    if (node_index < 0 || size_t(node_index) >= model.nodes.size())
-        invalid("node " + std::to_string(node_index) + " does not exist");
-    if (on_path[size_t(node_index)]) invalid("node " + std::to_string(node_index) + " is its own ancestor (cycle in the node hierarchy)");
-    on_path[size_t(node_index)] = 1;
-    const tinygltf::Node& node = model.nodes[size_t(node_index)];
-    const Mat4 world = multiply(parent, node_matrix(node));
-    if (node.mesh >= 0) {
-        if (size_t(node.mesh) >= model.meshes.size()) invalid("node " + std::to_string(node_index) + " references missing mesh " + std::to_string(node.mesh));
-        Instance inst;
-        inst.mesh = node.mesh;
-        inst.node = node_index;
-        inst.node_name = node.name;
-        inst.world = world;
-        scene.instances.push_back(inst);
+// glTF requires the node hierarchy to be a forest: no node with two parents,
+// no cycles. Checked for every node (not only those a scene reaches), then
+// walked without recursion, so a deep chain cannot exhaust the stack.
+void check_node_forest(const tinygltf::Model& model, std::vector<char>& has_parent) {
+    has_parent.assign(model.nodes.size(), 0);
+    for (size_t n = 0; n < model.nodes.size(); ++n)
+        for (int c : model.nodes[n].children) {
+            if (c < 0 || size_t(c) >= model.nodes.size())
+                invalid("node " + std::to_string(n) + " has a missing child " + std::to_string(c));
+            if (has_parent[size_t(c)])
+                invalid("node " + std::to_string(c) + " has more than one parent (the node hierarchy must be a tree)");
+            has_parent[size_t(c)] = 1;
+        }
+    // With one parent each, a node is in a cycle exactly when walking up from
+    // it never reaches a root; mark everything reachable from the roots.
+    std::vector<char> reached(model.nodes.size(), 0);
+    std::vector<size_t> stack;
+    for (size_t n = 0; n < model.nodes.size(); ++n)
+        if (!has_parent[n]) stack.push_back(n);
+    while (!stack.empty()) {
+        const size_t n = stack.back();
+        stack.pop_back();
+        reached[n] = 1;
+        for (int c : model.nodes[n].children) stack.push_back(size_t(c));
     }
-    for (int child : node.children) collect_instances(model, child, world, on_path, scene);
-    on_path[size_t(node_index)] = 0;
+    for (size_t n = 0; n < model.nodes.size(); ++n)
+        if (!reached[n]) invalid("node " + std::to_string(n) + " is its own ancestor (cycle in the node hierarchy)");
+}
+
+void collect_instances(const tinygltf::Model& model, int root, Scene& scene) {
+    std::vector<std::pair<int, Mat4>> stack = {{root, identity_matrix()}};
+    while (!stack.empty()) {
+        const auto [node_index, parent] = stack.back();
+        stack.pop_back();
+        const tinygltf::Node& node = model.nodes[size_t(node_index)];
+        const Mat4 world = multiply(parent, node_matrix(node));
+        if (node.mesh >= 0) {
+            if (size_t(node.mesh) >= model.meshes.size())
+                invalid("node " + std::to_string(node_index) + " references missing mesh " + std::to_string(node.mesh));
+            Instance inst;
+            inst.mesh = node.mesh;
+            inst.node = node_index;
+            inst.node_name = node.name;
+            inst.world = world;
+            scene.instances.push_back(inst);
+        }
+        // Reversed, so instances come out in depth-first document order.
+        for (auto it = node.children.rbegin(); it != node.children.rend(); ++it) stack.push_back({*it, world});
+    }
 }
 
 }  // namespace
@@ -434,14 +519,33 @@ Scene load_gltf(const uint8_t* data, size_t size, bool is_binary, const std::str
     // Look at the JSON before tinygltf does: URIs are refused before any
     // external file is opened.
     const std::string json_text = is_binary ? glb_json_chunk(data, size) : std::string(reinterpret_cast<const char*>(data), size);
-    const nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
+    // tinygltf converts JSON recursively; refuse nesting that could exhaust
+    // the stack (real assets nest a dozen levels).
+    constexpr int max_depth = 128;
+    bool too_deep = false;
+    nlohmann::json doc = nlohmann::json::parse(
+        json_text,
+        [&](int depth, nlohmann::json::parse_event_t, nlohmann::json&) {
+            too_deep = too_deep || depth > max_depth;
+            return !too_deep;
+        },
+        /*allow_exceptions=*/false);
+    if (too_deep) invalid("the glTF JSON nests deeper than " + std::to_string(max_depth) + " levels");
     if (doc.is_discarded()) invalid("the glTF JSON does not parse");
     if (!doc.is_object()) invalid("the glTF JSON is not an object");
-    check_uris(doc, !base_dir.empty());
+    check_uris(doc, base_dir);
     if (auto req = doc.find("extensionsRequired"); req != doc.end() && req->is_array())
         for (const auto& e : *req)
             if (e.is_string() && !extension_is_safe(e.get<std::string>()))
                 throw Error(Status::unsupported, "required glTF extension '" + e.get<std::string>() + "' is not supported");
+
+    std::vector<uint8_t> rewritten;
+    if (drop_draco_indices(doc)) {
+        const std::string json = doc.dump();
+        rewritten = is_binary ? replace_glb_json(data, size, json) : std::vector<uint8_t>(json.begin(), json.end());
+        data = rewritten.data();
+        size = rewritten.size();
+    }
 
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(no_image_decode, nullptr);
@@ -455,11 +559,12 @@ Scene load_gltf(const uint8_t* data, size_t size, bool is_binary, const std::str
         : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data), unsigned(size), base_dir);
     if (!ok) {
         while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
-        // A referenced file that is missing is an I/O problem, the rest is the asset's.
-        const bool missing_file = err.find("File not found") != std::string::npos || err.find("ailed to load external") != std::string::npos;
-        throw Error(missing_file ? Status::io : Status::invalid_input, "glTF: " + (err.empty() ? std::string("tinygltf failed to load") : err));
+        // Missing buffer files were reported above, so what remains is the asset's fault.
+        throw Error(Status::invalid_input, "glTF: " + (err.empty() ? std::string("tinygltf failed to load") : err));
     }
 
+    size_t input_bytes = size;
+    for (const tinygltf::Buffer& b : model.buffers) input_bytes += b.data.size();
     Scene scene;
     for (const tinygltf::Material& m : model.materials) scene.materials.push_back(convert_material(m));
 
@@ -489,12 +594,12 @@ Scene load_gltf(const uint8_t* data, size_t size, bool is_binary, const std::str
                     scene.warnings.push_back(what + ": no POSITION attribute; skipped");
                     continue;
                 }
-                const std::vector<double> p = read_accessor(model, pos->second, 3, what + " POSITION");
+                const std::vector<double> p = read_accessor(model, pos->second, 3, what + " POSITION", input_bytes);
                 prim.positions.resize(p.size() / 3);
                 for (size_t v = 0; v < prim.positions.size(); ++v) prim.positions[v] = {p[3 * v], p[3 * v + 1], p[3 * v + 2]};
                 auto nrm = gp.attributes.find("NORMAL");
                 if (nrm != gp.attributes.end()) {
-                    const std::vector<double> n = read_accessor(model, nrm->second, 3, what + " NORMAL");
+                    const std::vector<double> n = read_accessor(model, nrm->second, 3, what + " NORMAL", input_bytes);
                     if (n.size() == p.size()) {
                         prim.normals.resize(n.size() / 3);
                         for (size_t v = 0; v < prim.normals.size(); ++v)
@@ -524,21 +629,24 @@ Scene load_gltf(const uint8_t* data, size_t size, bool is_binary, const std::str
     }
 
     // Instances: the default scene's node trees, else scene 0, else every root node.
-    std::vector<char> on_path(model.nodes.size(), 0);
+    std::vector<char> has_parent;
+    check_node_forest(model, has_parent);
     std::vector<int> roots;
     if (!model.scenes.empty()) {
         const int s = model.defaultScene >= 0 ? model.defaultScene : 0;
         if (size_t(s) >= model.scenes.size()) invalid("default scene " + std::to_string(s) + " does not exist");
         roots = model.scenes[size_t(s)].nodes;
+        std::vector<char> listed(model.nodes.size(), 0);
+        for (int r : roots) {
+            if (r < 0 || size_t(r) >= model.nodes.size()) invalid("scene " + std::to_string(s) + " lists missing node " + std::to_string(r));
+            if (has_parent[size_t(r)]) invalid("scene " + std::to_string(s) + " lists node " + std::to_string(r) + ", which is not a root");
+            if (listed[size_t(r)]++) invalid("scene " + std::to_string(s) + " lists node " + std::to_string(r) + " twice");
+        }
     } else {
-        std::vector<char> is_child(model.nodes.size(), 0);
-        for (const tinygltf::Node& n : model.nodes)
-            for (int c : n.children)
-                if (c >= 0 && size_t(c) < is_child.size()) is_child[size_t(c)] = 1;
         for (size_t i = 0; i < model.nodes.size(); ++i)
-            if (!is_child[i]) roots.push_back(int(i));
+            if (!has_parent[i]) roots.push_back(int(i));
     }
-    for (int r : roots) collect_instances(model, r, identity_matrix(), on_path, scene);
+    for (int r : roots) collect_instances(model, r, scene);
     for (size_t mi = 0; mi < scene.meshes.size(); ++mi) {
         bool placed = false;
         for (const Instance& inst : scene.instances) placed = placed || inst.mesh == int(mi);

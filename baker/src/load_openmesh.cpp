@@ -14,7 +14,10 @@
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
 
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <string_view>
 #include <sstream>
 
 namespace lucent::detail {
@@ -108,22 +111,43 @@ private:
     size_t faces_ = 0;
 };
 
-// Reads the next whitespace-separated token, skipping '#' comments (OFF).
-std::string next_token(const std::string& s, size_t& at) {
-    for (;;) {
-        while (at < s.size() && std::isspace((unsigned char)s[at])) ++at;
-        if (at < s.size() && s[at] == '#') {
-            while (at < s.size() && s[at] != '\n') ++at;
-            continue;
-        }
-        break;
+// What a structural walk of a file found: the counts the reader must
+// deliver. A walk proves that every count and list length in the file is
+// backed by bytes that are present, so OpenMesh's readers (which trust them,
+// and crash or spin on lies) only ever see well-formed structure.
+struct Declared {
+    uint64_t vertices = 0;
+    uint64_t faces = 0;
+};
+
+// Splits text into lines without their line ends.
+std::vector<std::string_view> split_lines(std::string_view text) {
+    std::vector<std::string_view> lines;
+    size_t start = 0;
+    while (start < text.size()) {
+        size_t end = text.find('\n', start);
+        if (end == std::string_view::npos) end = text.size();
+        std::string_view line = text.substr(start, end - start);
+        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+        lines.push_back(line);
+        start = end + 1;
     }
-    const size_t start = at;
-    while (at < s.size() && !std::isspace((unsigned char)s[at])) ++at;
-    return s.substr(start, at - start);
+    return lines;
 }
 
-bool parse_count(const std::string& tok, uint64_t& out) {
+std::vector<std::string_view> split_tokens(std::string_view line) {
+    std::vector<std::string_view> tokens;
+    size_t i = 0;
+    while (i < line.size()) {
+        while (i < line.size() && std::isspace((unsigned char)line[i])) ++i;
+        const size_t start = i;
+        while (i < line.size() && !std::isspace((unsigned char)line[i])) ++i;
+        if (i > start) tokens.push_back(line.substr(start, i - start));
+    }
+    return tokens;
+}
+
+bool parse_count(std::string_view tok, uint64_t& out) {
     if (tok.empty() || tok.size() > 19) return false;
     out = 0;
     for (char c : tok) {
@@ -133,96 +157,291 @@ bool parse_count(const std::string& tok, uint64_t& out) {
     return true;
 }
 
-// OFF: "[ST][C][N][4][n]OFF [BINARY]" then "nV nF nE". ASCII vertices need at
-// least 6 bytes each ("0 0 0\n"), faces at least 2; binary ones 12 and 4.
-void precheck_off(const uint8_t* data, size_t size) {
-    const std::string head(reinterpret_cast<const char*>(data), std::min<size_t>(size, 4096));
-    size_t at = 0;
-    const std::string magic = next_token(head, at);
-    if (magic.size() < 3 || magic.compare(magic.size() - 3, 3, "OFF") != 0)
-        invalid("not an OFF file (wrong magic '" + magic.substr(0, 16) + "'; expected OFF)");
-    if (magic.find('n') != std::string::npos || magic.find('4') != std::string::npos)
-        throw Error(Status::unsupported, "OFF variant '" + magic + "' (n-dimensional or 4D) is not supported");
-    size_t save = at;
-    std::string tok = next_token(head, at);
-    bool binary = false;
-    if (tok == "BINARY") binary = true; else at = save;
-    uint64_t nv = 0, nf = 0;
-    if (binary) return;  // binary counts are checked by the size rule below only via OpenMesh's reader
-    if (!parse_count(next_token(head, at), nv) || !parse_count(next_token(head, at), nf))
-        invalid("corrupt OFF header: vertex and face counts missing");
-    const uint64_t need = nv * 6 + nf * 2;
-    if (nv > size || nf > size || need > size)
-        invalid("OFF header declares " + std::to_string(nv) + " vertices and " + std::to_string(nf) +
-                " faces, more than a file of " + std::to_string(size) + " bytes can hold");
+// Parses a coordinate token; false when it is not a number. OpenMesh drops
+// or misreads what it cannot parse (an OBJ "v nan" line vanishes and shifts
+// every later index), so coordinates are checked before it runs.
+bool parse_coordinate(std::string_view tok, double& out) {
+    if (tok.empty() || tok.size() > 64) return false;
+    char buf[65];
+    std::memcpy(buf, tok.data(), tok.size());
+    buf[tok.size()] = '\0';
+    char* end = nullptr;
+    out = std::strtod(buf, &end);
+    return end == buf + tok.size();
 }
 
-// PLY: the header's element counts against the body's size.
-void precheck_ply(const uint8_t* data, size_t size) {
+void check_coordinates(const std::vector<std::string_view>& t, size_t first, const std::string& where) {
+    for (size_t c = first; c < first + 3; ++c) {
+        double v = 0.0;
+        if (c >= t.size() || !parse_coordinate(t[c], v))
+            invalid(where + ": coordinate '" + std::string(c < t.size() ? t[c].substr(0, 24) : "") + "' is not a number");
+        if (!std::isfinite(v)) invalid(where + ": a non-finite (NaN or Inf) position");
+    }
+}
+
+// Calls f(tokens) for each non-empty line, without holding more than one.
+template <typename F>
+void for_each_line(std::string_view text, F&& f) {
+    size_t start = 0;
+    while (start < text.size()) {
+        size_t end = text.find('\n', start);
+        if (end == std::string_view::npos) end = text.size();
+        const std::vector<std::string_view> t = split_tokens(text.substr(start, end - start));
+        if (!t.empty() && !f(t)) return;
+        start = end + 1;
+    }
+}
+
+// ASCII OFF (comments already stripped): "[C][N][ST]OFF", then "nV nF nE",
+// one vertex per line, one face per line ("k i1 .. ik [colour]").
+Declared walk_off(std::string_view text) {
+    Declared d;
+    enum { magic, counts, vertices, faces, done } state = magic;
+    uint64_t seen = 0;
+    auto parse_counts = [&](const std::vector<std::string_view>& t, size_t at) {
+        if (t.size() < at + 2 || !parse_count(t[at], d.vertices) || !parse_count(t[at + 1], d.faces))
+            invalid("corrupt OFF header: vertex and face counts missing");
+        // Every vertex and face needs a line of at least two bytes.
+        if (d.vertices > text.size() / 2 || d.faces > text.size() / 2 - d.vertices)
+            invalid("OFF header declares " + std::to_string(d.vertices) + " vertices and " + std::to_string(d.faces) +
+                    " faces, more than a file of " + std::to_string(text.size()) + " bytes can hold");
+        state = d.vertices ? vertices : d.faces ? faces : done;
+    };
+    for_each_line(text, [&](const std::vector<std::string_view>& t) {
+        switch (state) {
+        case magic: {
+            const std::string m(t[0].substr(0, 16));
+            if (m.size() < 3 || m.compare(m.size() - 3, 3, "OFF") != 0)
+                invalid("not an OFF file (wrong magic '" + m + "'; expected OFF)");
+            const std::string prefix = m.substr(0, m.size() - 3);
+            if (prefix.find('n') != std::string::npos || prefix.find('4') != std::string::npos)
+                throw Error(Status::unsupported, "OFF variant '" + m + "' (n-dimensional or 4D) is not supported");
+            if (t.size() > 1 && t[1] == "BINARY")
+                throw Error(Status::unsupported, "binary OFF is not supported; convert it to ASCII OFF, PLY or STL");
+            if (t.size() > 1) parse_counts(t, 1); else state = counts;
+            return true;
+        }
+        case counts: parse_counts(t, 0); return true;
+        case vertices:
+            check_coordinates(t, 0, "corrupt OFF: vertex " + std::to_string(seen));
+            if (++seen == d.vertices) { seen = 0; state = d.faces ? faces : done; }
+            return true;
+        case faces: {
+            uint64_t k = 0;
+            if (!parse_count(t[0], k) || k + 1 > t.size())
+                invalid("corrupt OFF: face " + std::to_string(seen) + " declares more vertices than its line holds");
+            if (++seen == d.faces) state = done;
+            return true;
+        }
+        case done: return false;
+        }
+        return false;
+    });
+    if (state == magic) invalid("the OFF file is empty");
+    if (state != done)
+        invalid("truncated OFF: the header declares " + std::to_string(d.vertices) + " vertices and " +
+                std::to_string(d.faces) + " faces, the file ends early");
+    return d;
+}
+
+// ASCII STL: OpenMesh's reader uses uninitialised memory for a vertex it
+// cannot parse, so every "vertex" line is checked first.
+void walk_stl_ascii(std::string_view text) {
+    size_t line_no = 0;
+    for_each_line(text, [&](const std::vector<std::string_view>& t) {
+        ++line_no;
+        if (t[0] == "vertex") check_coordinates(t, 1, "corrupt STL: line " + std::to_string(line_no));
+        return true;
+    });
+}
+
+// OBJ: OpenMesh's reader asserts (aborting the process) on face tokens that
+// do not start with an index, and indexes its vertex, texcoord and normal
+// tables with the file's numbers unchecked. Every "f" token is checked here:
+// v[/vt][/vn] with each index in range (1-based, or negative from the end).
+Declared walk_obj(std::string_view text) {
+    Declared d;
+    uint64_t vt = 0, vn = 0;
+    size_t line_no = 0;
+    auto check_index = [&](std::string_view s, uint64_t have, bool optional, const char* table) {
+        if (s.empty()) {
+            if (optional) return;
+            invalid("corrupt OBJ: line " + std::to_string(line_no) + ": a face vertex has no index");
+        }
+        const bool neg = s[0] == '-';
+        uint64_t k = 0;
+        if (!parse_count(neg ? s.substr(1) : s, k) || k == 0 || k > have)
+            invalid("corrupt OBJ: line " + std::to_string(line_no) + ": " + table + " index '" + std::string(s.substr(0, 24)) +
+                    "' is out of range (" + std::to_string(have) + " defined so far)");
+    };
+    for (std::string_view line : split_lines(text)) {
+        ++line_no;
+        const std::vector<std::string_view> t = split_tokens(line);
+        if (t.empty()) continue;
+        if (t[0] == "v") {
+            check_coordinates(t, 1, "corrupt OBJ: line " + std::to_string(line_no));
+            ++d.vertices;
+        } else if (t[0] == "vt") ++vt;
+        else if (t[0] == "vn") ++vn;
+        else if (t[0] == "f") {
+            if (t.size() < 2) invalid("corrupt OBJ: line " + std::to_string(line_no) + ": a face with no vertices");
+            for (size_t i = 1; i < t.size(); ++i) {
+                const std::string_view tok = t[i];
+                const size_t s1 = tok.find('/');
+                check_index(tok.substr(0, s1), d.vertices, false, "vertex");
+                if (s1 == std::string_view::npos) continue;
+                const size_t s2 = tok.find('/', s1 + 1);
+                check_index(tok.substr(s1 + 1, s2 == std::string_view::npos ? std::string_view::npos : s2 - s1 - 1), vt, true, "texcoord");
+                if (s2 != std::string_view::npos) check_index(tok.substr(s2 + 1), vn, true, "normal");
+            }
+            ++d.faces;
+        }
+    }
+    return d;
+}
+
+// PLY: the header, then a walk over the body that checks every element and
+// list against the bytes present.
+Declared walk_ply(const uint8_t* data, size_t size) {
     if (size < 4 || std::memcmp(data, "ply", 3) != 0 || (data[3] != '\n' && data[3] != '\r'))
         invalid("not a PLY file (wrong magic; expected 'ply')");
-    const char* end_marker = "end_header";
-    const std::string text(reinterpret_cast<const char*>(data), std::min<size_t>(size, 1 << 16));
-    const size_t end = text.find(end_marker);
-    if (end == std::string::npos) invalid("truncated or corrupt PLY: no end_header within the first 64 KiB");
-    size_t body = text.find('\n', end);
-    if (body == std::string::npos) invalid("truncated PLY: nothing after end_header");
+    const std::string_view text(reinterpret_cast<const char*>(data), std::min<size_t>(size, 1 << 16));
+    const size_t end = text.find("\nend_header");
+    if (end == std::string_view::npos) invalid("truncated or corrupt PLY: no end_header within the first 64 KiB");
+    size_t body = text.find('\n', end + 1);
+    if (body == std::string_view::npos) invalid("truncated PLY: nothing after end_header");
     ++body;
-    std::istringstream header(text.substr(0, end));
-    std::string line, format;
-    // Minimum bytes per element of the current element, and its count.
-    struct Element { uint64_t count = 0; uint64_t min_bytes = 0; };
-    std::vector<Element> elements;
-    auto type_size = [](const std::string& t) -> uint64_t {
+    auto type_size = [](std::string_view t) -> uint64_t {
         if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
         if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
         if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
         if (t == "double" || t == "float64") return 8;
         return 0;
     };
-    while (std::getline(header, line)) {
-        std::istringstream ls(line);
-        std::string kw;
-        ls >> kw;
-        if (kw == "format") ls >> format;
-        else if (kw == "element") {
-            std::string name, count;
-            ls >> name >> count;
+    struct Property { uint64_t size = 0; uint64_t count_size = 0; bool list = false; std::string name; };
+    struct Element { std::string name; uint64_t count = 0; std::vector<Property> props; };
+    std::vector<Element> elements;
+    std::string format;
+    const std::vector<std::string_view> lines = split_lines(text.substr(0, end + 11));
+    for (size_t i = 1; i < lines.size(); ++i) {
+        const std::vector<std::string_view> t = split_tokens(lines[i]);
+        if (t.empty()) continue;
+        const std::string_view kw = t[0];
+        if (kw == "comment" || kw == "obj_info" || kw == "end_header") continue;
+        if (kw == "format") {
+            if (t.size() != 3 || t[2] != "1.0") invalid("corrupt PLY header: bad format line");
+            format = std::string(t[1]);
+        } else if (kw == "element") {
             Element e;
-            if (!parse_count(count, e.count)) invalid("corrupt PLY header: element '" + name + "' has count '" + count + "'");
+            if (t.size() != 3 || !parse_count(t[2], e.count)) invalid("corrupt PLY header: bad element line");
+            e.name = std::string(t[1]);
             elements.push_back(e);
-        } else if (kw == "property" && !elements.empty()) {
-            std::string type;
-            ls >> type;
-            const bool ascii = format == "ascii";
-            if (type == "list") {
-                std::string count_type;
-                ls >> count_type;
-                elements.back().min_bytes += ascii ? 2 : type_size(count_type);
-            } else {
-                elements.back().min_bytes += ascii ? 2 : type_size(type);
+        } else if (kw == "property") {
+            if (elements.empty()) invalid("corrupt PLY header: property before any element");
+            Property p;
+            if (t.size() == 5 && t[1] == "list") {
+                p.list = true;
+                p.count_size = type_size(t[2]);
+                p.size = type_size(t[3]);
+                if (t[2] == "float" || t[2] == "double" || t[2] == "float32" || t[2] == "float64") p.count_size = 0;
+                p.name = std::string(t[4]);
+            } else if (t.size() == 3) {
+                p.size = type_size(t[1]);
+                p.name = std::string(t[2]);
             }
+            if (p.size == 0 || (p.list && p.count_size == 0)) invalid("corrupt PLY header: bad property line");
+            elements.back().props.push_back(p);
+        } else {
+            invalid("corrupt PLY header: unknown keyword '" + std::string(kw.substr(0, 32)) + "'");
         }
     }
     if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
         invalid("corrupt PLY header: unknown format '" + format + "'");
-    const uint64_t available = size - body;
-    uint64_t need = 0;
+    Declared d;
     for (const Element& e : elements) {
-        if (e.min_bytes != 0 && e.count > available / e.min_bytes)
-            invalid("PLY header declares " + std::to_string(e.count) + " elements, more than the " +
-                    std::to_string(available) + " bytes after the header can hold");
-        need += e.count * e.min_bytes;
-        if (need > available)
-            invalid("PLY header declares more data than the " + std::to_string(available) + " bytes after the header");
+        if (e.name == "vertex") d.vertices = e.count;
+        if (e.name == "face") d.faces = e.count;
     }
+    const uint8_t* p = data + body;
+    const uint64_t avail = size - body;
+    const std::string what = "truncated or corrupt PLY: ";
+    if (format == "ascii") {
+        // Tokens, in order; each scalar takes one, each list 1 + its count.
+        const std::string_view rest(reinterpret_cast<const char*>(p), size_t(avail));
+        size_t at = 0;
+        auto next = [&](std::string_view& tok) {
+            while (at < rest.size() && std::isspace((unsigned char)rest[at])) ++at;
+            const size_t s0 = at;
+            while (at < rest.size() && !std::isspace((unsigned char)rest[at])) ++at;
+            tok = rest.substr(s0, at - s0);
+            return !tok.empty();
+        };
+        for (const Element& e : elements) {
+            // One byte per entry even for property-less elements: OpenMesh
+            // loops over the count, so no count may outgrow the file.
+            if (e.count > avail) invalid(what + "element '" + e.name + "' declares " + std::to_string(e.count) + " entries");
+            if (e.props.empty()) continue;
+            for (uint64_t n = 0; n < e.count; ++n)
+                for (const Property& pr : e.props) {
+                    std::string_view tok;
+                    if (!next(tok)) invalid(what + "element '" + e.name + "' ends early");
+                    if (e.name == "vertex" && !pr.list && (pr.name == "x" || pr.name == "y" || pr.name == "z")) {
+                        double v = 0.0;
+                        if (!parse_coordinate(tok, v)) invalid(what + "vertex coordinate '" + std::string(tok.substr(0, 24)) + "' is not a number");
+                        if (!std::isfinite(v)) invalid("vertex " + std::to_string(n) + " has a non-finite (NaN or Inf) position");
+                    }
+                    if (!pr.list) continue;
+                    uint64_t k = 0;
+                    if (!parse_count(tok, k)) invalid(what + "bad list length in element '" + e.name + "'");
+                    if (k > (rest.size() - at) / 2 + 1) invalid(what + "list length " + std::to_string(k) + " exceeds the file");
+                    for (uint64_t x = 0; x < k; ++x)
+                        if (!next(tok)) invalid(what + "element '" + e.name + "' ends early");
+                }
+        }
+        return d;
+    }
+    const bool big = format == "binary_big_endian";
+    uint64_t off = 0;
+    for (const Element& e : elements) {
+        uint64_t fixed = 0;
+        bool has_list = false;
+        for (const Property& pr : e.props) {
+            fixed += pr.list ? pr.count_size : pr.size;
+            has_list = has_list || pr.list;
+        }
+        if (e.count > avail || (fixed && e.count > (avail - off) / fixed))
+            invalid(what + "element '" + e.name + "' declares " + std::to_string(e.count) + " entries, more than the file holds");
+        if (!has_list) {
+            off += e.count * fixed;
+            continue;
+        }
+        for (uint64_t n = 0; n < e.count; ++n)
+            for (const Property& pr : e.props) {
+                if (!pr.list) {
+                    if (pr.size > avail - off) invalid(what + "element '" + e.name + "' ends early");
+                    off += pr.size;
+                    continue;
+                }
+                if (pr.count_size > avail - off) invalid(what + "element '" + e.name + "' ends early");
+                uint64_t k = 0;
+                for (uint64_t b = 0; b < pr.count_size; ++b)
+                    k |= uint64_t(p[off + (big ? pr.count_size - 1 - b : b)]) << (8 * b);
+                off += pr.count_size;
+                if (k > (avail - off) / pr.size) invalid(what + "list length " + std::to_string(k) + " exceeds the file");
+                off += k * pr.size;
+            }
+    }
+    return d;
 }
 
 // STL: binary files are 84 + 50 n bytes; ASCII ones begin with "solid" and
 // contain "facet". Returns true for binary.
 bool precheck_stl(const uint8_t* data, size_t size) {
+    // "solid" can also begin a binary header; ASCII files then say "facet"
+    // or "endsolid" somewhere (the solid's name may be long).
+    const std::string_view all(reinterpret_cast<const char*>(data), size);
     const bool looks_ascii = size >= 5 && std::memcmp(data, "solid", 5) == 0 &&
-        std::string(reinterpret_cast<const char*>(data), std::min<size_t>(size, 1024)).find("facet") != std::string::npos;
+        (all.find("facet") != std::string_view::npos || all.find("endsolid") != std::string_view::npos);
     if (size >= 84) {
         uint32_t n;
         std::memcpy(&n, data + 80, 4);
@@ -263,16 +482,27 @@ Scene load_openmesh(const uint8_t* data, size_t size, const std::string& ext) {
     if (size == 0) invalid("the file is empty");
     OpenMesh::IO::Options opt;
     std::string off_text;
+    Declared declared;
+    bool have_declared = false;
     if (ext == "off") {
-        precheck_off(data, size);
-        if (std::string(reinterpret_cast<const char*>(data), std::min<size_t>(size, 256)).find("BINARY") == std::string::npos) {
-            off_text = strip_off_comments(data, size);
-            data = reinterpret_cast<const uint8_t*>(off_text.data());
-            size = off_text.size();
-        }
+        off_text = strip_off_comments(data, size);
+        declared = walk_off(off_text);
+        have_declared = true;
+        data = reinterpret_cast<const uint8_t*>(off_text.data());
+        size = off_text.size();
     }
-    if (ext == "ply") precheck_ply(data, size);
-    if (ext == "stl" && precheck_stl(data, size)) opt += OpenMesh::IO::Options::Binary;
+    if (ext == "obj") {
+        // Vertex counts only: OpenMesh may skip faces it cannot use.
+        walk_obj(std::string_view(reinterpret_cast<const char*>(data), size));
+    }
+    if (ext == "ply") {
+        declared = walk_ply(data, size);
+        have_declared = true;
+    }
+    if (ext == "stl") {
+        if (precheck_stl(data, size)) opt += OpenMesh::IO::Options::Binary;
+        else walk_stl_ascii(std::string_view(reinterpret_cast<const char*>(data), size));
+    }
     std::istringstream stream(std::string(reinterpret_cast<const char*>(data), size), std::ios::binary);
     SoupImporter soup;
     // OpenMesh's readers print diagnostics to its own log streams; they are
@@ -288,6 +518,13 @@ Scene load_openmesh(const uint8_t* data, size_t size, const std::string& ext) {
         invalid(std::string("the ") + ext + " reader failed: " + e.what());
     }
     if (!ok && soup.positions.empty()) invalid("the " + ext + " reader could not parse the file");
+    if (have_declared && soup.positions.size() != declared.vertices)
+        invalid("the " + ext + " file declares " + std::to_string(declared.vertices) + " vertices but the reader got " +
+                std::to_string(soup.positions.size()) + " (truncated or corrupt)");
+    const size_t faces_seen = soup.n_faces() + soup.short_faces + soup.bad_index_faces;
+    if (have_declared && faces_seen != declared.faces)
+        invalid("the " + ext + " file declares " + std::to_string(declared.faces) + " faces but the reader got " +
+                std::to_string(faces_seen) + " (truncated or corrupt)");
     Scene scene;
     Mesh mesh;
     Primitive prim;

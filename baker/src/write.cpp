@@ -279,10 +279,17 @@ void write_scene(const Scene& scene, const std::string& path, const WriteOptions
             const std::string stem = path.substr(slash == std::string::npos ? 0 : slash + 1);
             model.buffers[0].uri = stem.substr(0, stem.size() - 5) + ".bin";
         }
+        // tinygltf reports success even when its stream fails to open, so
+        // prove the path writable first and the result non-empty after.
+        File(path).close();
         tinygltf::TinyGLTF writer;
         if (!writer.WriteGltfSceneToFile(&model, path, /*embedImages=*/true, /*embedBuffers=*/binary,
                                          /*prettyPrint=*/!binary, /*writeBinary=*/binary))
             throw Error(Status::io, "cannot write '" + path + "'");
+        std::FILE* check = std::fopen(path.c_str(), "rb");
+        const bool empty = !check || std::fgetc(check) == EOF;
+        if (check) std::fclose(check);
+        if (empty) throw Error(Status::io, "cannot write '" + path + "'");
         return;
     }
     if (ext == "obj" || ext == "off" || ext == "ply" || ext == "stl") {

@@ -6,7 +6,9 @@
 //                KHR_mesh_quantization and sparse accessors.
 //   .obj .ply .stl .off   through OpenMesh's readers (ASCII and binary). These
 //                carry no materials lucent reads: the file is one mesh with one
-//                primitive and no material.
+//                primitive and no material. OpenMesh parses coordinates into
+//                float32, so text coordinates arrive rounded to float (as
+//                glTF's are by definition). Binary OFF is not supported.
 //
 // Contract: on success every primitive has finite positions, only triangles,
 // and indices inside its vertex list. Anything else is refused with an Error:

@@ -7,8 +7,9 @@
 // per-medium triangle sets from it; writers (gltf_write.hpp, mesh_write.hpp)
 // serialize it.
 //
-// Units: positions are in mesh space, exactly as stored in the file (float
-// inputs are widened to double without rounding). Node transforms are kept on
+// Units: positions are in mesh space, as the reader delivers them: float32
+// values (glTF, and OpenMesh's readers for OBJ/PLY/STL/OFF) widened to double
+// without rounding. Node transforms are kept on
 // the instances, not applied to the positions: a mesh instanced by several
 // nodes is baked once, in mesh space.
 #pragma once

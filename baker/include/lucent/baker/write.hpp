@@ -9,9 +9,10 @@
 // KHR_materials_ior as the Scene has them. The output is deterministic: the
 // same Scene gives the same bytes.
 //
-// Positions are written as float32 (glTF's type). Text formats print every
-// coordinate with 17 significant digits, so a reader that parses floats or
-// doubles gets back exactly the value written.
+// Positions are written as float32 in binary formats (glTF's type). Text
+// formats print every coordinate with 17 significant digits: a reader that
+// parses doubles gets back exactly the value written, one that parses floats
+// (OpenMesh's, so lucent's own) gets its float32 rounding.
 #pragma once
 
 #include "lucent/baker/scene.hpp"

@@ -1,0 +1,128 @@
+// The CLI's conventions: --help everywhere, the exit-code table, errors on
+// stderr as "lucent: error: ...", and --json that parses.
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <string>
+#include <sys/wait.h>
+
+namespace {
+
+struct Run {
+    int exit_code = -1;
+    std::string out;  // stdout
+    std::string err;  // stderr
+};
+
+Run run_cli(const std::string& args) {
+    const std::string err_file = std::string(LUCENT_TEST_WORK_DIR) + "/cli-stderr.txt";
+    const std::string cmd = std::string("'") + LUCENT_CLI + "' " + args + " 2>'" + err_file + "'";
+    Run r;
+    FILE* p = ::popen(cmd.c_str(), "r");
+    REQUIRE(p != nullptr);
+    std::array<char, 4096> buf;
+    size_t n;
+    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+    const int status = ::pclose(p);
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (FILE* f = std::fopen(err_file.c_str(), "rb")) {
+        while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) r.err.append(buf.data(), n);
+        std::fclose(f);
+    }
+    return r;
+}
+
+const std::string samples = std::string(LUCENT_SOURCE_DIR) + "/samples/";
+
+}  // namespace
+
+TEST_CASE("every command has --help and exits 0 with it", "[cli]") {
+    for (const char* cmd : {"--help", "check --help", "sample --help", "help check", "check -h"}) {
+        INFO(cmd);
+        const Run r = run_cli(cmd);
+        CHECK(r.exit_code == 0);
+        CHECK(r.out.find("usage: lucent") != std::string::npos);
+    }
+    CHECK(run_cli("--version").out.rfind("lucent ", 0) == 0);
+}
+
+TEST_CASE("usage errors exit 1 and point at the command's help", "[cli]") {
+    const Run none = run_cli("");
+    CHECK(none.exit_code == 1);
+    const Run unknown = run_cli("frobnicate");
+    CHECK(unknown.exit_code == 1);
+    CHECK(unknown.err.find("lucent: error: unknown command 'frobnicate'") != std::string::npos);
+    const Run bad_opt = run_cli("check " + samples + "torus.glb --frob");
+    CHECK(bad_opt.exit_code == 1);
+    CHECK(bad_opt.err.find("lucent: error: unknown option '--frob'") != std::string::npos);
+    CHECK(bad_opt.err.find("See 'lucent check --help'.") != std::string::npos);
+    CHECK(run_cli("check").exit_code == 1);
+    CHECK(run_cli("check a b").exit_code == 1);
+    CHECK(run_cli("sample torus").exit_code == 1);  // no -o
+    CHECK(run_cli("sample teapot -o /dev/null").exit_code == 1);
+    CHECK(run_cli("check " + samples + "bottle.glb --material nope").exit_code == 1);
+}
+
+TEST_CASE("check reports the bottle's two media as bakeable", "[cli]") {
+    const Run text = run_cli("check " + samples + "bottle.glb");
+    CHECK(text.exit_code == 0);
+    CHECK(text.out.find("bakeable: yes") != std::string::npos);
+
+    const Run r = run_cli("check " + samples + "bottle.glb --json");
+    REQUIRE(r.exit_code == 0);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    CHECK(j["bakeable"] == true);
+    CHECK(j["format"] == "glb");
+    CHECK(j["vertices"].get<size_t>() > 13000);
+    REQUIRE(j["materials"].size() == 2);
+    CHECK(j["materials"][0]["translucent"] == true);
+    CHECK(j["materials"][0]["extensions"][0] == "KHR_materials_volume");
+    REQUIRE(j["media"].size() == 2);
+    for (const auto& m : j["media"]) {
+        CHECK(m["baked"] == true);
+        CHECK(m["closed"] == true);
+        CHECK(m["edge_manifold"] == true);
+        CHECK(m["oriented"] == true);
+        CHECK(m["self_intersecting"] == false);
+        CHECK(m["degenerate_triangles"] == 0);
+        CHECK(m["volume"].get<double>() > 0.0);
+    }
+    CHECK(j["media"][0]["components"] == 2);  // outer and inner wall of the glass
+    CHECK(j["media"][1]["components"] == 1);
+    REQUIRE(j["meshes"][0]["instances"].size() == 1);
+    CHECK(j["meshes"][0]["instances"][0]["uniform_scale"] == 1.0);
+}
+
+TEST_CASE("a sample written twice is byte-identical and equals the committed one", "[cli][samples]") {
+    for (const char* name : {"cube-cavity", "torus", "bottle"}) {
+        INFO(name);
+        const std::string a = std::string(LUCENT_TEST_WORK_DIR) + "/" + name + "-a.glb";
+        const std::string b = std::string(LUCENT_TEST_WORK_DIR) + "/" + name + "-b.glb";
+        REQUIRE(run_cli(std::string("sample ") + name + " -o " + a).exit_code == 0);
+        REQUIRE(run_cli(std::string("sample ") + name + " -o " + b).exit_code == 0);
+        auto slurp = [](const std::string& path) {
+            std::string s;
+            if (FILE* f = std::fopen(path.c_str(), "rb")) {
+                std::array<char, 65536> buf;
+                size_t n;
+                while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) s.append(buf.data(), n);
+                std::fclose(f);
+            }
+            return s;
+        };
+        const std::string bytes = slurp(a);
+        CHECK(!bytes.empty());
+        CHECK(bytes == slurp(b));
+        CHECK(bytes == slurp(samples + name + ".glb"));  // regenerate with scripts/update-samples.sh
+    }
+}
+
+TEST_CASE("I/O errors exit 2", "[cli]") {
+    const Run missing = run_cli("check /nonexistent/mesh.obj");
+    CHECK(missing.exit_code == 2);
+    CHECK(missing.err.rfind("lucent: error: ", 0) == 0);
+    CHECK(run_cli("sample torus -o /nonexistent/dir/t.glb").exit_code == 2);
+}

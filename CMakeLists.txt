@@ -31,6 +31,12 @@ endif()
 
 include(GNUInstallDirs)
 
+if(LUCENT_BUILD_FUZZ)
+  # Instrument everything the fuzzers reach, not only their entry points.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(runtime)
 if(LUCENT_BUILD_BAKER)
   add_subdirectory(baker)

@@ -28,6 +28,6 @@ add_executable(lucent
   cli/args.cpp
   cli/cmd_check.cpp
   cli/cmd_sample.cpp)
-target_link_libraries(lucent PRIVATE lucent::baker)
+target_link_libraries(lucent PRIVATE lucent::baker nlohmann_json::nlohmann_json)
 target_compile_options(lucent PRIVATE -Wall -Wextra)
 install(TARGETS lucent RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

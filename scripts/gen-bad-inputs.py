@@ -389,6 +389,18 @@ def build_cases():
     ply += f32(flat(TET_POSITIONS)) + b"".join(struct.pack("<B3i", 3, *t) for t in TET_TRIANGLES)
     case("ply_binary_empty_element_huge_count", "ply-binary-empty-element.ply", 3, "truncated|corrupt|declares",
          {"ply-binary-empty-element.ply": ply})
+    # Found by fuzz_ply: a face element with no vertex element made OpenMesh's
+    # reader spin forever.
+    no_vertex = (b"ply\nformat binary_little_endian 1.0\nelement junex 4\nproperty float x\n"
+                 b"property float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\n"
+                 b"end_header\n" + struct.pack("<12f", 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1)
+                 + b"".join(struct.pack("<B3i", 3, *f) for f in [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]))
+    case("ply_face_without_vertex_element", "ply-face-without-vertex.ply", 3, "without a vertex element",
+         {"ply-face-without-vertex.ply": no_vertex})
+    # Found by fuzz_off: counts on the magic line and a face index far out of
+    # range made OpenMesh's reader spin.
+    case("off_face_index_out_of_range", "off-face-index-out-of-range.off", 3, "out-of-range index",
+         {"off-face-index-out-of-range.off": b"OFF 0 1\n3 02645763793045060 3 2\n"})
     off_bin = b"OFF BINARY\n" + struct.pack(">iii", 2000000000, 2000000000, 0) + struct.pack(">3f", 0, 0, 0)
     case("off_binary_huge_count", "huge-count-binary.off", 5, "binary OFF is not supported",
          {"huge-count-binary.off": off_bin})

@@ -16,8 +16,7 @@ target_compile_definitions(lucent_tests PRIVATE
   LUCENT_CLI="$<TARGET_FILE:lucent>")
 add_dependencies(lucent_tests lucent)
 file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/work")
-catch_discover_tests(lucent_tests WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
-set_tests_properties(${LUCENT_DISCOVERED_TESTS} PROPERTIES TIMEOUT 300)
+catch_discover_tests(lucent_tests WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}" PROPERTIES TIMEOUT 300)
 
 # Khronos glTF-Validator (npm, pinned in tools/gltf-validator) on the samples.
 find_program(LUCENT_NODE node)

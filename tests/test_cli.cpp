@@ -120,6 +120,17 @@ TEST_CASE("a sample written twice is byte-identical and equals the committed one
     }
 }
 
+TEST_CASE("check --json answers in JSON even when the input is refused", "[cli]") {
+    const Run r = run_cli("check " + std::string(LUCENT_SOURCE_DIR) + "/tests/data/bad/wrong-magic.glb --json");
+    CHECK(r.exit_code == 3);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    CHECK(j["bakeable"] == false);
+    CHECK(j["error"]["status"] == "invalid_input");
+    CHECK(j["error"]["exit_code"] == 3);
+    CHECK(j["error"]["message"].get<std::string>().find("wrong magic") != std::string::npos);
+    CHECK(r.err.find("lucent: error: ") != std::string::npos);
+}
+
 TEST_CASE("I/O errors exit 2", "[cli]") {
     const Run missing = run_cli("check /nonexistent/mesh.obj");
     CHECK(missing.exit_code == 2);

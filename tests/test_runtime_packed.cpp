@@ -5,7 +5,7 @@
 
 #include <vector>
 
-TEST_CASE("packed_index is a bijection onto [0, M(M+1)/2) and symmetric", "[runtime]") {
+TEST_CASE("packed_index is a symmetric bijection onto 0 .. M(M+1)/2 - 1", "[runtime]") {
     for (uint32_t m : {1u, 2u, 3u, 17u, 64u}) {
         std::vector<int> seen(size_t(lucent::packed_count(m)), 0);
         for (uint32_t j = 0; j < m; ++j)

@@ -5,13 +5,32 @@
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/load.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <cstdio>
 
 namespace lucent::cli {
 namespace {
 
+// With --json a refused input still gets a JSON answer on stdout, so tools
+// need not parse stderr; the error is then reported as usual.
+Scene load_for_check(const Args& args) {
+    try {
+        return load_scene(args.positional[0]);
+    } catch (const Error& e) {
+        if (args.has("json")) {
+            nlohmann::ordered_json j;
+            j["input"] = args.positional[0];
+            j["bakeable"] = false;
+            j["error"] = {{"status", status_name(e.status())}, {"exit_code", int(e.status())}, {"message", e.what()}};
+            std::fputs((j.dump(2) + "\n").c_str(), stdout);
+        }
+        throw;
+    }
+}
+
 int run_check(const Args& args) {
-    const Scene scene = load_scene(args.positional[0]);
+    const Scene scene = load_for_check(args);
     CheckSceneOptions options;
     options.materials = args.all("material");
     options.self_intersections = !args.has("no-self-intersections");

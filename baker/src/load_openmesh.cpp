@@ -118,6 +118,7 @@ private:
 struct Declared {
     uint64_t vertices = 0;
     uint64_t faces = 0;
+    bool counts_on_magic_line = false;  // OFF: "OFF nV nF nE" on one line
 };
 
 // Splits text into lines without their line ends.
@@ -218,7 +219,12 @@ Declared walk_off(std::string_view text) {
                 throw Error(Status::unsupported, "OFF variant '" + m + "' (n-dimensional or 4D) is not supported");
             if (t.size() > 1 && t[1] == "BINARY")
                 throw Error(Status::unsupported, "binary OFF is not supported; convert it to ASCII OFF, PLY or STL");
-            if (t.size() > 1) parse_counts(t, 1); else state = counts;
+            if (t.size() > 1) {
+                parse_counts(t, 1);
+                d.counts_on_magic_line = true;
+            } else {
+                state = counts;
+            }
             return true;
         }
         case counts: parse_counts(t, 0); return true;
@@ -230,6 +236,12 @@ Declared walk_off(std::string_view text) {
             uint64_t k = 0;
             if (!parse_count(t[0], k) || k + 1 > t.size())
                 invalid("corrupt OFF: face " + std::to_string(seen) + " declares more vertices than its line holds");
+            for (uint64_t i = 1; i <= k; ++i) {
+                uint64_t index = 0;
+                if (!parse_count(t[i], index) || index >= d.vertices)
+                    invalid("corrupt OFF: face " + std::to_string(seen) + " references vertex '" +
+                            std::string(t[i].substr(0, 24)) + "' of " + std::to_string(d.vertices) + " (out-of-range index)");
+            }
             if (++seen == d.faces) state = done;
             return true;
         }
@@ -357,11 +369,25 @@ Declared walk_ply(const uint8_t* data, size_t size) {
     }
     if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
         invalid("corrupt PLY header: unknown format '" + format + "'");
+    // OpenMesh spins on a face element with no vertex element before it,
+    // and reads nothing from vertices without x, y and z.
     Declared d;
+    bool have_vertex = false;
     for (const Element& e : elements) {
-        if (e.name == "vertex") d.vertices = e.count;
-        if (e.name == "face") d.faces = e.count;
+        if (e.name == "vertex") {
+            int xyz = 0;
+            for (const Property& pr : e.props)
+                xyz += !pr.list && (pr.name == "x" || pr.name == "y" || pr.name == "z");
+            if (xyz != 3) invalid("corrupt PLY header: the vertex element lacks scalar x, y and z properties");
+            have_vertex = true;
+            d.vertices = e.count;
+        }
+        if (e.name == "face") {
+            if (!have_vertex) invalid("corrupt PLY header: a face element without a vertex element before it");
+            d.faces = e.count;
+        }
     }
+    if (!have_vertex) invalid("corrupt PLY header: no vertex element");
     const uint8_t* p = data + body;
     const uint64_t avail = size - body;
     const std::string what = "truncated or corrupt PLY: ";
@@ -488,6 +514,9 @@ Scene load_openmesh(const uint8_t* data, size_t size, const std::string& ext) {
         off_text = strip_off_comments(data, size);
         declared = walk_off(off_text);
         have_declared = true;
+        // OpenMesh reads the counts from the line after "OFF" and misreads
+        // the file otherwise; the comments are gone, so the magic is first.
+        if (declared.counts_on_magic_line) off_text.insert(off_text.find_first_of(" \t\r"), "\n");
         data = reinterpret_cast<const uint8_t*>(off_text.data());
         size = off_text.size();
     }

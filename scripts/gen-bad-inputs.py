@@ -401,6 +401,11 @@ def build_cases():
     # range made OpenMesh's reader spin.
     case("off_face_index_out_of_range", "off-face-index-out-of-range.off", 3, "out-of-range index",
          {"off-face-index-out-of-range.off": b"OFF 0 1\n3 02645763793045060 3 2\n"})
+    # Found by fuzz_ply: "end_header" with trailing bytes; OpenMesh read on as
+    # header forever.
+    case("ply_end_header_with_junk", "ply-end-header-junk.ply", 3, "no end_header line",
+         {"ply-end-header-junk.ply": b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                     b"property float y\nproperty float z\nend_header125\n0.5 0 0\n"})
     off_bin = b"OFF BINARY\n" + struct.pack(">iii", 2000000000, 2000000000, 0) + struct.pack(">3f", 0, 0, 0)
     case("off_binary_huge_count", "huge-count-binary.off", 5, "binary OFF is not supported",
          {"huge-count-binary.off": off_bin})

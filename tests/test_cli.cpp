@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace {
 
@@ -18,7 +19,10 @@ struct Run {
 };
 
 Run run_cli(const std::string& args) {
-    const std::string err_file = std::string(LUCENT_TEST_WORK_DIR) + "/cli-stderr.txt";
+    // One file per process and call: CTest runs the test cases in parallel.
+    static int calls = 0;
+    const std::string err_file = std::string(LUCENT_TEST_WORK_DIR) + "/cli-stderr-" + std::to_string(::getpid()) + "-" +
+                                 std::to_string(++calls) + ".txt";
     const std::string cmd = std::string("'") + LUCENT_CLI + "' " + args + " 2>'" + err_file + "'";
     Run r;
     FILE* p = ::popen(cmd.c_str(), "r");
@@ -32,6 +36,7 @@ Run run_cli(const std::string& args) {
         while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) r.err.append(buf.data(), n);
         std::fclose(f);
     }
+    std::remove(err_file.c_str());
     return r;
 }
 

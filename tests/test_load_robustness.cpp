@@ -17,9 +17,10 @@
 
 namespace {
 
-std::vector<uint8_t> sample_bytes(const std::string& ext, bool ascii) {
+std::vector<uint8_t> sample_bytes(const std::string& test, const std::string& ext, bool ascii) {
     // A small closed mesh keeps the many loads cheap: the cube-cavity sample.
-    const std::string path = std::string(LUCENT_TEST_WORK_DIR) + "/robust-" + (ascii ? "ascii" : "bin") + "." + ext;
+    // One file per test case: CTest runs them in parallel.
+    const std::string path = std::string(LUCENT_TEST_WORK_DIR) + "/robust-" + test + "-" + (ascii ? "ascii" : "bin") + "." + ext;
     lucent::WriteOptions o;
     o.ascii = ascii;
     lucent::write_scene(lucent::make_sample("cube-cavity"), path, o);
@@ -52,7 +53,7 @@ const Format formats[] = {{"glb", false}, {"obj", true}, {"off", true}, {"ply", 
 
 TEST_CASE("every truncated prefix is handled", "[robustness]") {
     for (const Format& f : formats) {
-        const std::vector<uint8_t> bytes = sample_bytes(f.ext, f.ascii);
+        const std::vector<uint8_t> bytes = sample_bytes("prefix", f.ext, f.ascii);
         INFO(f.ext << (f.ascii ? " ascii" : " binary") << ", " << bytes.size() << " bytes");
         REQUIRE(try_load(bytes, bytes.size(), f.ext) == lucent::Status::ok);
         // Every prefix of the first 512 bytes (headers), then 400 cuts spread over the rest.
@@ -74,7 +75,7 @@ TEST_CASE("every truncated prefix is handled", "[robustness]") {
 TEST_CASE("corrupted bytes are handled", "[robustness]") {
     std::mt19937 rng(12345);  // fixed seed: the same corruptions every run
     for (const Format& f : formats) {
-        const std::vector<uint8_t> bytes = sample_bytes(f.ext, f.ascii);
+        const std::vector<uint8_t> bytes = sample_bytes("corrupt", f.ext, f.ascii);
         INFO(f.ext << (f.ascii ? " ascii" : " binary"));
         for (int trial = 0; trial < 150; ++trial) {
             std::vector<uint8_t> copy = bytes;

@@ -117,7 +117,7 @@ std::string check_report_json(const CheckReport& report) {
         jm["name"] = mesh.name;
         Json prims = Json::array();
         for (const Primitive& p : mesh.primitives)
-            prims.push_back({{"material", p.material}, {"vertices", p.positions.size()}, {"triangles", p.triangle_count()}});
+            prims.push_back({{"index", p.source_index}, {"material", p.material}, {"vertices", p.positions.size()}, {"triangles", p.triangle_count()}});
         jm["primitives"] = prims;
         Json insts = Json::array();
         for (const Instance& inst : scene.instances) {
@@ -201,9 +201,20 @@ std::string check_report_text(const CheckReport& report) {
         for (const Instance& inst : scene.instances) placed += inst.mesh == int(mi);
         out << "  mesh " << mi << (mesh.name.empty() ? "" : " '" + mesh.name + "'") << ": "
             << mesh.primitives.size() << " primitive(s), " << placed << " instance(s)\n";
+        for (const Instance& inst : scene.instances) {
+            if (inst.mesh != int(mi)) continue;
+            double scale = 1.0;
+            const bool uniform = uniform_scale(inst.world, scale);
+            char buf[200];
+            std::snprintf(buf, sizeof buf, "    instance: node %d%s%s%s, translation %.6g %.6g %.6g, %s %.6g\n", inst.node,
+                          inst.node_name.empty() ? "" : " '", inst.node_name.c_str(), inst.node_name.empty() ? "" : "'",
+                          inst.world[12], inst.world[13], inst.world[14], uniform ? "uniform scale" : "NON-UNIFORM scale, det",
+                          uniform ? scale : linear_determinant(inst.world));
+            out << buf;
+        }
         for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
             const Primitive& p = mesh.primitives[pi];
-            out << "    primitive " << pi << ": material " << material_label(scene, p.material) << ", "
+            out << "    primitive " << p.source_index << ": material " << material_label(scene, p.material) << ", "
                 << p.positions.size() << " vertices, " << p.triangle_count() << " triangles\n";
         }
     }

@@ -584,6 +584,7 @@ Scene load_gltf(const uint8_t* data, size_t size, bool is_binary, const std::str
                 invalid(what + ": material " + std::to_string(gp.material) + " does not exist");
             Primitive prim;
             prim.material = gp.material;
+            prim.source_index = int(pi);
             auto draco = gp.extensions.find("KHR_draco_mesh_compression");
             if (draco != gp.extensions.end()) {
                 if (mode != TINYGLTF_MODE_TRIANGLES) invalid(what + ": Draco primitives must be TRIANGLES");

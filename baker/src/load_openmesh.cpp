@@ -118,7 +118,11 @@ private:
 struct Declared {
     uint64_t vertices = 0;
     uint64_t faces = 0;
-    bool counts_on_magic_line = false;  // OFF: "OFF nV nF nE" on one line
+    // OFF only: the file rewritten as plain "OFF", counts on their own line,
+    // then "x y z" per vertex and "k i1 .. ik" per face. OpenMesh's reader
+    // misparses every looser spelling (counts on the magic line, a missing
+    // edge count, extra tokens, colours) and can then spin without end.
+    std::string canonical;
 };
 
 // Splits text into lines without their line ends.
@@ -207,6 +211,7 @@ Declared walk_off(std::string_view text) {
             invalid("OFF header declares " + std::to_string(d.vertices) + " vertices and " + std::to_string(d.faces) +
                     " faces, more than a file of " + std::to_string(text.size()) + " bytes can hold");
         state = d.vertices ? vertices : d.faces ? faces : done;
+        d.canonical = "OFF\n" + std::to_string(d.vertices) + " " + std::to_string(d.faces) + " 0\n";
     };
     for_each_line(text, [&](const std::vector<std::string_view>& t) {
         switch (state) {
@@ -219,17 +224,16 @@ Declared walk_off(std::string_view text) {
                 throw Error(Status::unsupported, "OFF variant '" + m + "' (n-dimensional or 4D) is not supported");
             if (t.size() > 1 && t[1] == "BINARY")
                 throw Error(Status::unsupported, "binary OFF is not supported; convert it to ASCII OFF, PLY or STL");
-            if (t.size() > 1) {
-                parse_counts(t, 1);
-                d.counts_on_magic_line = true;
-            } else {
-                state = counts;
-            }
+            if (t.size() > 1) parse_counts(t, 1); else state = counts;
             return true;
         }
         case counts: parse_counts(t, 0); return true;
         case vertices:
             check_coordinates(t, 0, "corrupt OFF: vertex " + std::to_string(seen));
+            for (size_t c = 0; c < 3; ++c) {
+                d.canonical.append(t[c]);
+                d.canonical.push_back(c < 2 ? ' ' : '\n');
+            }
             if (++seen == d.vertices) { seen = 0; state = d.faces ? faces : done; }
             return true;
         case faces: {
@@ -241,6 +245,10 @@ Declared walk_off(std::string_view text) {
                 if (!parse_count(t[i], index) || index >= d.vertices)
                     invalid("corrupt OFF: face " + std::to_string(seen) + " references vertex '" +
                             std::string(t[i].substr(0, 24)) + "' of " + std::to_string(d.vertices) + " (out-of-range index)");
+            }
+            for (uint64_t i = 0; i <= k; ++i) {
+                d.canonical.append(t[i]);
+                d.canonical.push_back(i < k ? ' ' : '\n');
             }
             if (++seen == d.faces) state = done;
             return true;
@@ -318,8 +326,13 @@ Declared walk_ply(const uint8_t* data, size_t size) {
     if (size < 4 || std::memcmp(data, "ply", 3) != 0 || (data[3] != '\n' && data[3] != '\r'))
         invalid("not a PLY file (wrong magic; expected 'ply')");
     const std::string_view text(reinterpret_cast<const char*>(data), std::min<size_t>(size, 1 << 16));
-    const size_t end = text.find("\nend_header");
-    if (end == std::string_view::npos) invalid("truncated or corrupt PLY: no end_header within the first 64 KiB");
+    size_t end = text.find("\nend_header");
+    // The line must be exactly "end_header": OpenMesh reads on as header
+    // past "end_headerX" and never stops.
+    while (end != std::string_view::npos && end + 11 < text.size() && text[end + 11] != '\n' &&
+           !(text[end + 11] == '\r' && end + 12 < text.size() && text[end + 12] == '\n'))
+        end = text.find("\nend_header", end + 1);
+    if (end == std::string_view::npos) invalid("truncated or corrupt PLY: no end_header line within the first 64 KiB");
     size_t body = text.find('\n', end + 1);
     if (body == std::string_view::npos) invalid("truncated PLY: nothing after end_header");
     ++body;
@@ -420,8 +433,13 @@ Declared walk_ply(const uint8_t* data, size_t size) {
                     uint64_t k = 0;
                     if (!parse_count(tok, k)) invalid(what + "bad list length in element '" + e.name + "'");
                     if (k > (rest.size() - at) / 2 + 1) invalid(what + "list length " + std::to_string(k) + " exceeds the file");
-                    for (uint64_t x = 0; x < k; ++x)
+                    for (uint64_t x = 0; x < k; ++x) {
+                        uint64_t item = 0;
                         if (!next(tok)) invalid(what + "element '" + e.name + "' ends early");
+                        if (e.name == "face" && (pr.name == "vertex_indices" || pr.name == "vertex_index") &&
+                            !parse_count(tok, item))
+                            invalid(what + "face index '" + std::string(tok.substr(0, 24)) + "' is not a vertex number");
+                    }
                 }
         }
         return d;
@@ -514,9 +532,7 @@ Scene load_openmesh(const uint8_t* data, size_t size, const std::string& ext) {
         off_text = strip_off_comments(data, size);
         declared = walk_off(off_text);
         have_declared = true;
-        // OpenMesh reads the counts from the line after "OFF" and misreads
-        // the file otherwise; the comments are gone, so the magic is first.
-        if (declared.counts_on_magic_line) off_text.insert(off_text.find_first_of(" \t\r"), "\n");
+        off_text = std::move(declared.canonical);
         data = reinterpret_cast<const uint8_t*>(off_text.data());
         size = off_text.size();
     }

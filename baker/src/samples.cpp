@@ -440,11 +440,14 @@ Scene make_bottle() {
 std::vector<std::string> sample_names() { return {"cube-cavity", "torus", "bottle"}; }
 
 Scene make_sample(const std::string& name) {
-    if (name == "cube-cavity") return make_cube_cavity();
-    if (name == "torus") return make_torus();
-    if (name == "bottle") return make_bottle();
-    throw Error(Status::usage,
-                "unknown sample '" + name + "' (known: cube-cavity, torus, bottle)");
+    Scene scene;
+    if (name == "cube-cavity") scene = make_cube_cavity();
+    else if (name == "torus") scene = make_torus();
+    else if (name == "bottle") scene = make_bottle();
+    else throw Error(Status::usage, "unknown sample '" + name + "' (known: cube-cavity, torus, bottle)");
+    for (Mesh& mesh : scene.meshes)
+        for (size_t p = 0; p < mesh.primitives.size(); ++p) mesh.primitives[p].source_index = int(p);
+    return scene;
 }
 
 }  // namespace lucent

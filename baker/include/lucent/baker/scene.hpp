@@ -53,6 +53,9 @@ struct Material {
 struct Primitive {
     // Index into Scene::materials, or -1 for glTF's default material.
     int material = -1;
+    // This primitive's index in its mesh in the file. Skipped primitives
+    // (points, lines) leave gaps, so it can differ from the index here.
+    int source_index = 0;
     // The original vertex list, in file order. Seams split by UVs or normals
     // stay split here; solids.hpp welds them for topology only.
     std::vector<Vec3> positions;

@@ -5,6 +5,9 @@ find_package(draco CONFIG REQUIRED)
 find_package(OpenMesh CONFIG REQUIRED)
 find_package(CGAL CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
+# Debian installs OpenVDB's find module (and the TBB/Blosc ones it uses) here.
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED)
 
 add_library(lucent_baker STATIC
   src/error.cpp
@@ -15,19 +18,26 @@ add_library(lucent_baker STATIC
   src/solids.cpp
   src/check.cpp
   src/samples.cpp
-  src/write.cpp)
+  src/write.cpp
+  src/grid.cpp
+  src/cells.cpp
+  src/hilbert.cpp
+  src/box_triangle.cpp
+  src/vdb.cpp
+  src/pipeline.cpp)
 add_library(lucent::baker ALIAS lucent_baker)
 target_include_directories(lucent_baker PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(lucent_baker
   PUBLIC lucent::runtime
-  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json)
+  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json OpenVDB::openvdb)
 target_compile_options(lucent_baker PRIVATE -Wall -Wextra)
 
 add_executable(lucent
   cli/main.cpp
   cli/args.cpp
   cli/cmd_check.cpp
-  cli/cmd_sample.cpp)
+  cli/cmd_sample.cpp
+  cli/cmd_cells.cpp)
 target_link_libraries(lucent PRIVATE lucent::baker nlohmann_json::nlohmann_json)
 target_compile_options(lucent PRIVATE -Wall -Wextra)
 install(TARGETS lucent RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

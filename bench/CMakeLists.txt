@@ -3,9 +3,15 @@
 find_package(TinyGLTF CONFIG REQUIRED)
 add_executable(bench_load bench_load.cpp)
 target_link_libraries(bench_load PRIVATE lucent::baker TinyGLTF::TinyGLTF)
+# bench_cells: lucent's Grid and Cells against CGAL's Side_of_triangle_mesh.
+find_package(CGAL CONFIG REQUIRED)
+add_executable(bench_cells bench_cells.cpp)
+target_link_libraries(bench_cells PRIVATE lucent::baker CGAL::CGAL)
+target_compile_options(bench_cells PRIVATE -Wall -Wextra)
 add_custom_target(run-bench
   COMMAND bench_load "${PROJECT_SOURCE_DIR}/samples" 9
-  DEPENDS bench_load
+  COMMAND bench_cells "${PROJECT_SOURCE_DIR}/samples" "${PROJECT_BINARY_DIR}/cgal-data" 3
+  DEPENDS bench_load bench_cells
   WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
   USES_TERMINAL
   COMMENT "Running benchmarks")

@@ -9,6 +9,7 @@ PACKAGES="
   cmake make g++ pkg-config ca-certificates
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libopenmesh-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev libstb-dev
+  libopenvdb-dev libboost-iostreams-dev libtbb-dev
   catch2
 "
 # Node.js runs the glTF validator; any install that provides node and npm will do.

@@ -8,7 +8,9 @@ file(GLOB LUCENT_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tes
 add_executable(lucent_tests catch_main.cpp ${LUCENT_TEST_SOURCES})
 find_package(TinyGLTF CONFIG REQUIRED)
 find_package(draco CONFIG REQUIRED)
-target_link_libraries(lucent_tests PRIVATE lucent::baker Catch2::Catch2 TinyGLTF::TinyGLTF draco::draco)
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED)
+target_link_libraries(lucent_tests PRIVATE lucent::baker Catch2::Catch2 TinyGLTF::TinyGLTF draco::draco OpenVDB::openvdb)
 target_compile_options(lucent_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(lucent_tests PRIVATE
   LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -16,7 +18,10 @@ target_compile_definitions(lucent_tests PRIVATE
   LUCENT_CLI="$<TARGET_FILE:lucent>")
 add_dependencies(lucent_tests lucent)
 file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/work")
-catch_discover_tests(lucent_tests WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}" PROPERTIES TIMEOUT 300)
+# --warn NoTests: a case whose name CTest mangles (a "[" in it splits the
+# list) must fail rather than pass by matching nothing.
+catch_discover_tests(lucent_tests WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}" EXTRA_ARGS --warn NoTests
+                     PROPERTIES TIMEOUT 300)
 
 # Khronos glTF-Validator (npm, pinned in tools/gltf-validator) on the samples.
 find_program(LUCENT_NODE node)

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
+#include <openvdb/openvdb.h>
 
 #include <array>
 #include <cstdio>
@@ -141,4 +142,48 @@ TEST_CASE("I/O errors exit 2", "[cli]") {
     CHECK(missing.exit_code == 2);
     CHECK(missing.err.rfind("lucent: error: ", 0) == 0);
     CHECK(run_cli("sample torus -o /nonexistent/dir/t.glb").exit_code == 2);
+}
+
+TEST_CASE("cells --json lists the grid and the cells in ID order and --vdb writes readable grids", "[cli][cells]") {
+    const std::string vdb = std::string(LUCENT_TEST_WORK_DIR) + "/cube-cavity-cells.vdb";
+    const Run r = run_cli("cells " + samples + "cube-cavity.glb --resolution 25 --json --vdb " + vdb);
+    REQUIRE(r.exit_code == 0);
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    CHECK(j["grid"]["dims"] == nlohmann::json::array({25, 25, 25}));
+    CHECK(j["grid"]["voxel_size"].get<double>() == Approx(1.0 / 23.0));
+    CHECK(j["grid"]["origin"].size() == 3);
+    CHECK(j["endpoints"] == "surface");
+    const size_t m = j["cells"].get<size_t>();
+    REQUIRE(j["cell_list"].size() == m);
+    CHECK(j["vertices"] == 2007);
+    CHECK(j["vertices_mapped"] == 486);  // the cube's; the cavity's are hidden
+    for (size_t id = 0; id < m; ++id) {
+        const auto& c = j["cell_list"][id];
+        REQUIRE(c["id"] == id);
+        REQUIRE(c["voxel"].size() == 3);
+        REQUIRE(c["point"].size() == 3);
+        REQUIRE(c["centre"].size() == 3);
+    }
+    CHECK(run_cli("cells " + samples + "torus.glb --endpoints center --json --compact").exit_code == 0);
+    CHECK(run_cli("cells " + samples + "torus.glb --resolution 2").exit_code == 1);
+    CHECK(run_cli("cells " + samples + "torus.glb --endpoints middle").exit_code == 1);
+    CHECK(run_cli("cells " + std::string(LUCENT_SOURCE_DIR) + "/tests/data/bad/wrong-magic.glb").exit_code == 3);
+
+    openvdb::initialize();
+    openvdb::io::File file(vdb);
+    file.open();
+    openvdb::GridPtrVecPtr grids = file.getGrids();
+    auto inside = openvdb::gridPtrCast<openvdb::BoolGrid>(file.readGrid("inside_cube-cavity/cube-material"));
+    auto cells = openvdb::gridPtrCast<openvdb::Int32Grid>(file.readGrid("cells"));
+    file.close();
+    REQUIRE(grids->size() == 2);
+    REQUIRE(inside);
+    REQUIRE(cells);
+    CHECK(cells->activeVoxelCount() == m);
+    // Index space: voxel (i, j, k)'s centre at integer (i, j, k).
+    const auto& first = j["cell_list"][0];
+    const openvdb::Coord ijk(first["voxel"][0].get<int>(), first["voxel"][1].get<int>(), first["voxel"][2].get<int>());
+    CHECK(cells->tree().getValue(ijk) == 0);
+    const openvdb::Vec3d world = cells->indexToWorld(ijk);
+    for (int a = 0; a < 3; ++a) CHECK(world[a] == Approx(first["centre"][a].get<double>()));
 }

@@ -7,6 +7,7 @@
 #include "lucent/baker/check.hpp"
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/load.hpp"
+#include "lucent/baker/pipeline.hpp"
 
 #include <algorithm>
 #include <cstdlib>
@@ -160,4 +161,43 @@ TEST_CASE("known defects of corpus meshes are reported", "[corpus]") {
             CHECK(o.message.find("no triangles") != std::string::npos);
         }
     }
+}
+
+TEST_CASE("every bakeable corpus mesh gets cells and every other one a reason", "[corpus][cells]") {
+    // The recorded outcome per mesh goes to corpus-outcomes.tsv in the test
+    // work folder (docs/corpus-outcomes.md is made from it).
+    const std::string out_path = std::string(LUCENT_TEST_WORK_DIR) + "/corpus-outcomes.tsv";
+    FILE* out = std::fopen(out_path.c_str(), "w");
+    REQUIRE(out != nullptr);
+    std::fprintf(out, "mesh\toutcome\tcells\tvertices_mapped\tvertices\treason\n");
+    size_t baked = 0;
+    for (const std::string& f : corpus_files()) {
+        INFO(f);
+        const std::string name = f.substr(corpus_dir().size() + 1);
+        lucent::Scene scene;
+        try {
+            scene = lucent::load_scene(f);
+        } catch (const lucent::Error& e) {
+            std::fprintf(out, "%s\trefused\t\t\t\t%s\n", name.c_str(), e.what());
+            continue;
+        }
+        lucent::CellsJob job;
+        job.resolution = 32;
+        try {
+            const lucent::CellsResult r = lucent::run_to_cells(scene, job);
+            ++baked;
+            CHECK(!r.cells.cells.empty());
+            CHECK(r.cells.vertices_mapped > 0);
+            CHECK(r.cells.vertices_mapped <= r.cells.vertices);
+            std::fprintf(out, "%s\tbaked\t%zu\t%zu\t%zu\t\n", name.c_str(), r.cells.cells.size(), r.cells.vertices_mapped,
+                         r.cells.vertices);
+        } catch (const lucent::Error& e) {
+            CHECK(e.status() == lucent::Status::invalid_input);
+            std::string why = e.what();
+            for (char& c : why) if (c == '\n' || c == '\t') c = ' ';
+            std::fprintf(out, "%s\trefused\t\t\t\t%s\n", name.c_str(), why.c_str());
+        }
+    }
+    std::fclose(out);
+    CHECK(baked >= 40);
 }

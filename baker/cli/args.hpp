@@ -45,5 +45,6 @@ std::string command_help(const Command& cmd);
 // Commands (one file each).
 extern const Command check_command;
 extern const Command sample_command;
+extern const Command cells_command;
 
 }  // namespace lucent::cli

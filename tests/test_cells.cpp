@@ -1,0 +1,289 @@
+// Grid and cells: exact inside/outside with cavities, exterior-visible cells,
+// Hilbert numbering, the vertex map, on meshes whose answers are known.
+#include <catch2/catch.hpp>
+
+#include "lucent/baker/cells.hpp"
+#include "lucent/baker/error.hpp"
+#include "lucent/baker/hilbert.hpp"
+#include "lucent/baker/pipeline.hpp"
+#include "lucent/baker/samples.hpp"
+
+#include <cmath>
+
+using namespace lucent;
+
+namespace {
+
+constexpr double pi = 3.14159265358979323846;
+
+CellsResult cells_of(const Scene& scene, uint32_t n) {
+    CellsJob job;
+    job.resolution = n;
+    return run_to_cells(scene, job);
+}
+
+double surface_area(const Solid& s) {
+    double a = 0.0;
+    for (const auto& t : s.triangles) {
+        const Vec3 &p = s.points[t[0]], &q = s.points[t[1]], &r = s.points[t[2]];
+        const Vec3 u{q[0] - p[0], q[1] - p[1], q[2] - p[2]}, v{r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+        a += 0.5 * std::sqrt(std::pow(u[1] * v[2] - u[2] * v[1], 2) + std::pow(u[2] * v[0] - u[0] * v[2], 2) +
+                             std::pow(u[0] * v[1] - u[1] * v[0], 2));
+    }
+    return a;
+}
+
+// A closed axis-aligned box as 12 outward (or, flipped, inward) triangles.
+void add_box(Primitive& p, const Vec3& lo, const Vec3& hi, bool inward) {
+    const uint32_t b = uint32_t(p.positions.size());
+    for (int c = 0; c < 8; ++c) p.positions.push_back({c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]});
+    const uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                               {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    for (const auto& t : f) {
+        p.indices.push_back(b + t[0]);
+        p.indices.push_back(b + (inward ? t[2] : t[1]));
+        p.indices.push_back(b + (inward ? t[1] : t[2]));
+    }
+}
+
+Scene scene_with(Primitive p) {
+    Scene s;
+    Material m;
+    m.name = "m";
+    m.has_volume = true;
+    s.materials.push_back(m);
+    p.material = 0;
+    Mesh mesh;
+    mesh.name = "test";
+    mesh.primitives.push_back(std::move(p));
+    s.meshes.push_back(std::move(mesh));
+    s.instances.push_back(Instance{});
+    return s;
+}
+
+Scene transformed(const Scene& in, double scale, const Vec3& shift, double angle) {
+    Scene s = in;
+    // Rotation about the axis (1, 2, 3)/|.| by angle (Rodrigues).
+    const double n = std::sqrt(14.0), kx = 1 / n, ky = 2 / n, kz = 3 / n, c = std::cos(angle), sn = std::sin(angle);
+    for (Primitive& p : s.meshes[0].primitives)
+        for (Vec3& v : p.positions) {
+            const double dot = kx * v[0] + ky * v[1] + kz * v[2];
+            const Vec3 cr{ky * v[2] - kz * v[1], kz * v[0] - kx * v[2], kx * v[1] - ky * v[0]};
+            Vec3 r;
+            for (size_t a = 0; a < 3; ++a) r[a] = v[a] * c + cr[a] * sn + (a == 0 ? kx : a == 1 ? ky : kz) * dot * (1 - c);
+            for (size_t a = 0; a < 3; ++a) v[a] = r[a] * scale + shift[a];
+        }
+    return s;
+}
+
+}  // namespace
+
+TEST_CASE("inside voxel volume converges to each medium's volume", "[cells]") {
+    for (const char* name : {"cube-cavity", "torus", "bottle"}) {
+        const Scene scene = make_sample(name);
+        double previous_error = 1e300;
+        for (uint32_t n : {16u, 32u, 64u, 128u}) {
+            INFO(name << " at N = " << n);
+            const CellsResult r = cells_of(scene, n);
+            const double h = r.voxels.grid.voxel_size;
+            double worst = 0.0;
+            for (size_t m = 0; m < r.solids.size(); ++m) {
+                const double exact = check_solid(r.solids[m]).signed_volume;
+                const double voxels = double(r.cells.inside_voxels[m]) * h * h * h;
+                const double error = std::fabs(voxels - exact);
+                // Only voxels the surface cuts can be wrong: at most a layer of
+                // thickness sqrt(3)/2 h over the surface.
+                CHECK(error <= surface_area(r.solids[m]) * h * 0.8660254);
+                worst = std::max(worst, error / exact);
+            }
+            // The error bound halves with h; allow the noise of small N.
+            if (n >= 64) CHECK(worst <= previous_error);
+            previous_error = worst;
+        }
+    }
+}
+
+TEST_CASE("analytic volumes: cube minus sphere and torus within a few percent at N = 128", "[cells]") {
+    const CellsResult cube = cells_of(make_sample("cube-cavity"), 128);
+    const double h3 = std::pow(cube.voxels.grid.voxel_size, 3);
+    CHECK(cube.cells.inside_voxels[0] * h3 == Approx(1.0 - 4.0 / 3.0 * pi * 0.027).epsilon(0.005));
+    const CellsResult torus = cells_of(make_sample("torus"), 128);
+    CHECK(torus.cells.inside_voxels[0] * std::pow(torus.voxels.grid.voxel_size, 3) ==
+          Approx(2 * pi * pi * 1.0 * 0.16).epsilon(0.01));
+}
+
+TEST_CASE("cube-cavity: cells lie on the outer faces only, none on the cavity", "[cells]") {
+    for (uint32_t n : {25u, 64u}) {
+        const CellsResult r = cells_of(make_sample("cube-cavity"), n);
+        REQUIRE(!r.cells.cells.empty());
+        for (const Cell& c : r.cells.cells) {
+            const double m = std::max({std::fabs(c.point[0]), std::fabs(c.point[1]), std::fabs(c.point[2])});
+            REQUIRE(m == Approx(0.5).margin(1e-12));
+        }
+        // Cube vertices map, cavity vertices (an enclosed, hidden surface) do not.
+        const auto& map = r.cells.vertex_cell[0][0];
+        const Scene sample = make_sample("cube-cavity");
+        const Primitive& prim = sample.meshes[0].primitives[0];
+        for (size_t v = 0; v < map.size(); ++v) {
+            const Vec3& p = prim.positions[v];
+            const bool on_cube = std::max({std::fabs(p[0]), std::fabs(p[1]), std::fabs(p[2])}) == 0.5;
+            CHECK((map[v] != no_cell) == on_cube);
+        }
+    }
+}
+
+TEST_CASE("torus: cells lie on the surface, and every vertex maps to a nearby cell", "[cells]") {
+    const Scene scene = make_sample("torus");
+    const CellsResult r = cells_of(scene, 60);
+    // Points are on triangles; triangles are within the sagitta of the 96-gon
+    // (R + r)(1 - cos(pi / 96)) of the analytic torus, both ways.
+    const double tol = 1.4 * (1 - std::cos(pi / 96)) * 2 + 1e-9;
+    for (const Cell& c : r.cells.cells) {
+        const double rho = std::hypot(c.point[0], c.point[1]);
+        REQUIRE(std::fabs(std::hypot(rho - 1.0, c.point[2]) - 0.4) <= tol);
+    }
+    // The hole of the torus is an open cavity: cells on the inner rim exist.
+    size_t inner = 0;
+    for (const Cell& c : r.cells.cells) inner += std::hypot(c.point[0], c.point[1]) < 0.7;
+    CHECK(inner > 0);
+    CHECK(r.cells.vertices_mapped == r.cells.vertices);
+    const double h = r.voxels.grid.voxel_size;
+    const auto& map = r.cells.vertex_cell[0][0];
+    const Primitive& prim = scene.meshes[0].primitives[0];
+    for (size_t v = 0; v < map.size(); ++v) {
+        REQUIRE(map[v] != no_cell);
+        const Vec3& p = prim.positions[v];
+        const Vec3& q = r.cells.cells[map[v]].point;
+        REQUIRE(std::sqrt(std::pow(p[0] - q[0], 2) + std::pow(p[1] - q[1], 2) + std::pow(p[2] - q[2], 2)) <= 2.0 * h);
+    }
+}
+
+TEST_CASE("an open cup has cells inside it", "[cells]") {
+    // A box with a box-shaped well open at the top: the well's walls are
+    // exterior-visible surface.
+    Primitive p;
+    // Outer box minus a well [3,7]x[3,7]x[2,10]: built as a closed solid from
+    // a box with an inward box whose top is flush would not be closed, so
+    // the cup is assembled from 5 outward boxes (floor and four walls).
+    add_box(p, {0, 0, 0}, {10, 10, 2}, false);
+    add_box(p, {0, 0, 2}, {3, 10, 10}, false);
+    add_box(p, {7, 0, 2}, {10, 10, 10}, false);
+    add_box(p, {3, 0, 2}, {7, 3, 10}, false);
+    add_box(p, {3, 7, 2}, {7, 10, 10}, false);
+    // The boxes touch face to face: a bake refuses that as self-intersecting,
+    // so classify directly.
+    const Scene scene = scene_with(p);
+    const std::vector<Solid> solids = build_solids(scene);
+    const std::vector<const Solid*> ptrs = {&solids[0]};
+    const Voxelization vox = voxelize(ptrs, make_grid(ptrs, 22));
+    const Cells cells = extract_cells(ptrs, vox);
+    size_t in_well = 0;
+    for (const Cell& c : cells.cells)
+        in_well += c.point[0] >= 3 && c.point[0] <= 7 && c.point[1] >= 3 && c.point[1] <= 7 && c.point[2] >= 2;
+    CHECK(in_well > 0);
+    // The floor of the well at z = 2 is visible from outside.
+    size_t floor = 0;
+    for (const Cell& c : cells.cells)
+        floor += c.point[2] == 2.0 && c.point[0] > 3 && c.point[0] < 7 && c.point[1] > 3 && c.point[1] < 7;
+    CHECK(floor > 0);
+}
+
+TEST_CASE("a box cavity on voxel boundaries: exact counts, no cells inside", "[cells]") {
+    Primitive p;
+    add_box(p, {0, 0, 0}, {10, 10, 10}, false);
+    add_box(p, {3, 3, 3}, {7, 7, 7}, true);
+    const Scene scene = scene_with(p);
+    // N = 12: voxel size 1, origin -1, so every face lies on voxel boundaries
+    // and every centre on a half-integer.
+    const CellsResult r = cells_of(scene, 12);
+    REQUIRE(r.voxels.grid.voxel_size == 1.0);
+    CHECK(r.cells.inside_voxels[0] == 1000u - 64u);
+    for (const Cell& c : r.cells.cells) {
+        const bool on_outer = c.point[0] == 0 || c.point[0] == 10 || c.point[1] == 0 || c.point[1] == 10 ||
+                              c.point[2] == 0 || c.point[2] == 10;
+        REQUIRE(on_outer);
+    }
+    // Half-open voxels: each outer face gives one layer of cells, 6 * 10^2
+    // plus the voxels that only its edges and corners touch from below.
+    CHECK(r.cells.cells.size() >= 600u);
+    CHECK(r.cells.cells.size() <= 600u + 3 * 4 * 10 + 8);
+}
+
+TEST_CASE("a wall thinner than a voxel keeps its cavity sealed", "[cells]") {
+    // Outer box [0,10]^3, cavity [0.3,9.7]^3: walls of 0.3 voxel at N = 12.
+    Primitive p;
+    add_box(p, {0, 0, 0}, {10, 10, 10}, false);
+    add_box(p, {0.3, 0.3, 0.3}, {9.7, 9.7, 9.7}, true);
+    const CellsResult r = cells_of(scene_with(p), 12);
+    // Documented outcome: no voxel centre lies in the wall, so nothing is
+    // inside; the cavity is not reached from outside, so its walls have no
+    // cells and no cavity vertex maps.
+    CHECK(r.cells.inside_voxels[0] == 0u);
+    for (const Cell& c : r.cells.cells) {
+        const bool on_outer = c.point[0] == 0 || c.point[0] == 10 || c.point[1] == 0 || c.point[1] == 10 ||
+                              c.point[2] == 0 || c.point[2] == 10;
+        REQUIRE(on_outer);
+    }
+    const auto& map = r.cells.vertex_cell[0][0];
+    for (size_t v = 0; v < 8; ++v) CHECK(map[v] != no_cell);
+    for (size_t v = 8; v < 16; ++v) CHECK(map[v] == no_cell);
+}
+
+TEST_CASE("the bottle: cells only on the glass's outer wall", "[cells]") {
+    const Scene scene = make_sample("bottle");
+    const CellsResult r = cells_of(scene, 56);
+    REQUIRE(r.solids.size() == 2);
+    CHECK(r.cells.visible_triangles[1] == 0u);  // the liquid is inside the glass
+    CHECK(r.cells.visible_triangles[0] > 0u);
+    CHECK(r.cells.visible_triangles[0] < r.solids[0].triangles.size());
+    // Outer wall: radius 0.30 body, 0.10 neck, y in [0, 1]; every cell point
+    // is at least as far out as the inner wall plus half the wall thickness.
+    for (const Cell& c : r.cells.cells) {
+        const double rho = std::hypot(c.point[0], c.point[2]);
+        const bool outer = c.point[1] <= 1e-12 || c.point[1] >= 1 - 1e-12 || rho >= 0.095;
+        REQUIRE(outer);
+    }
+    CHECK(r.cells.vertices_mapped > 0u);
+}
+
+TEST_CASE("cells are numbered along the Hilbert curve", "[cells]") {
+    const CellsResult r = cells_of(make_sample("torus"), 32);
+    const Grid& g = r.cells.grid;
+    const int bits = hilbert_bits_for(std::max({g.dims[0], g.dims[1], g.dims[2]}));
+    for (size_t id = 1; id < r.cells.cells.size(); ++id) {
+        const auto& a = r.cells.cells[id - 1].voxel;
+        const auto& b = r.cells.cells[id].voxel;
+        REQUIRE(hilbert_index(a[0], a[1], a[2], bits) < hilbert_index(b[0], b[1], b[2], bits));
+    }
+    for (size_t id = 0; id < r.cells.cells.size(); ++id) REQUIRE(r.cells.cell_at(r.cells.cells[id].voxel) == id);
+}
+
+TEST_CASE("scaled, translated and rotated copies give the same cells", "[cells]") {
+    const Scene torus = make_sample("torus");
+    const size_t m = cells_of(torus, 48).cells.cells.size();
+    // Pure scale and translation keep the grid's relation to the mesh: equal
+    // up to rounding at the few faces that sit within an ulp of a boundary.
+    for (double scale : {1e-6, 1e6}) {
+        INFO("scale " << scale);
+        const size_t ms = cells_of(transformed(torus, scale, {3 * scale, -7 * scale, 1e6 * scale}, 0.0), 48).cells.cells.size();
+        CHECK(double(ms) == Approx(double(m)).epsilon(0.002));
+    }
+    // A rotation changes how the surface meets the voxels: within 5%.
+    const size_t mr = cells_of(transformed(torus, 1.0, {0, 0, 0}, 0.7), 48).cells.cells.size();
+    CHECK(double(mr) == Approx(double(m)).epsilon(0.05));
+}
+
+TEST_CASE("inputs a bake cannot take are refused with the reason", "[cells]") {
+    Primitive p;
+    add_box(p, {0, 0, 0}, {1, 1, 1}, false);
+    p.indices.resize(p.indices.size() - 3);  // open
+    try {
+        cells_of(scene_with(p), 16);
+        FAIL("accepted an open box");
+    } catch (const Error& e) {
+        CHECK(e.status() == Status::invalid_input);
+        CHECK(std::string(e.what()).find("open") != std::string::npos);
+    }
+    CHECK_THROWS_AS(cells_of(make_sample("torus"), 3), Error);
+    CHECK_THROWS_AS(cells_of(make_sample("torus"), max_resolution + 1), Error);
+}

@@ -287,3 +287,15 @@ TEST_CASE("inputs a bake cannot take are refused with the reason", "[cells]") {
     CHECK_THROWS_AS(cells_of(make_sample("torus"), 3), Error);
     CHECK_THROWS_AS(cells_of(make_sample("torus"), max_resolution + 1), Error);
 }
+
+TEST_CASE("the bottle's media never share a voxel centre", "[cells]") {
+    // The liquid's surface lies on the glass's inner wall (coincident faces):
+    // each medium is classified on its own triangles, and the two are disjoint.
+    for (uint32_t n : {32u, 56u, 100u}) {
+        const CellsResult r = cells_of(make_sample("bottle"), n);
+        size_t both = 0;
+        for (size_t i = 0; i < r.voxels.grid.voxel_count(); ++i) both += r.voxels.inside[0][i] && r.voxels.inside[1][i];
+        CHECK(both == 0u);
+        CHECK(r.cells.inside_voxels[1] > 0u);
+    }
+}

@@ -299,3 +299,14 @@ TEST_CASE("the bottle's media never share a voxel centre", "[cells]") {
         CHECK(r.cells.inside_voxels[1] > 0u);
     }
 }
+
+TEST_CASE("cells are deterministic", "[cells]") {
+    const Scene scene = make_sample("bottle");
+    const CellsResult a = cells_of(scene, 40), b = cells_of(scene, 40);
+    REQUIRE(a.cells.cells.size() == b.cells.cells.size());
+    for (size_t i = 0; i < a.cells.cells.size(); ++i) {
+        REQUIRE(a.cells.cells[i].voxel == b.cells.cells[i].voxel);
+        REQUIRE(a.cells.cells[i].point == b.cells.cells[i].point);
+    }
+    CHECK(a.cells.vertex_cell == b.cells.vertex_cell);
+}

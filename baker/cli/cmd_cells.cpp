@@ -92,7 +92,7 @@ const Command cells_command = {
     "surface visible from outside, numbered along a Hilbert curve. Every vertex\n"
     "of a visible surface is mapped to a cell of its own surface.",
     {
-        {"resolution", 'r', "N", "voxels along the longest axis (default 64, 4..1024)"},
+        {"resolution", 'r', "N", "voxels along the longest axis (default 64, 4..512)"},
         {"endpoints", 0, "MODE", "representative point chords use: surface (default) or center"},
         {"json", 0, "", "machine-readable output on stdout (grid, cells, cell_list, ...)"},
         {"compact", 0, "", "with --json: one line"},

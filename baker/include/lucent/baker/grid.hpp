@@ -49,8 +49,9 @@ struct Grid {
 
 // Default resolution: voxels along the longest axis.
 constexpr uint32_t default_resolution = 64;
-// Largest accepted resolution (the grid holds up to this many voxels cubed).
-constexpr uint32_t max_resolution = 1024;
+// Largest accepted resolution. The stages keep about (media + 4) bytes per
+// voxel; 512^3 voxels is then about 0.7 GiB for one medium.
+constexpr uint32_t max_resolution = 512;
 
 // The grid of `resolution` divisions over the padded bounds of the solids.
 // Throws Error(Status::usage) for a resolution outside [4, max_resolution]

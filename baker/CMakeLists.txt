@@ -7,6 +7,8 @@ find_package(CGAL CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 # Debian installs OpenVDB's find module (and the TBB/Blosc ones it uses) here.
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+# TBB first: OpenVDB's find module then reuses its targets.
+find_package(TBB CONFIG REQUIRED)
 find_package(OpenVDB REQUIRED)
 
 add_library(lucent_baker STATIC
@@ -29,7 +31,7 @@ add_library(lucent::baker ALIAS lucent_baker)
 target_include_directories(lucent_baker PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(lucent_baker
   PUBLIC lucent::runtime
-  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json OpenVDB::openvdb)
+  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json OpenVDB::openvdb TBB::tbb)
 target_compile_options(lucent_baker PRIVATE -Wall -Wextra)
 
 add_executable(lucent
@@ -38,6 +40,6 @@ add_executable(lucent
   cli/cmd_check.cpp
   cli/cmd_sample.cpp
   cli/cmd_cells.cpp)
-target_link_libraries(lucent PRIVATE lucent::baker nlohmann_json::nlohmann_json)
+target_link_libraries(lucent PRIVATE lucent::baker nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_options(lucent PRIVATE -Wall -Wextra)
 install(TARGETS lucent RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

@@ -9,8 +9,10 @@ add_executable(lucent_tests catch_main.cpp ${LUCENT_TEST_SOURCES})
 find_package(TinyGLTF CONFIG REQUIRED)
 find_package(draco CONFIG REQUIRED)
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+# TBB first: OpenVDB's find module then reuses its targets.
+find_package(TBB CONFIG REQUIRED)
 find_package(OpenVDB REQUIRED)
-target_link_libraries(lucent_tests PRIVATE lucent::baker Catch2::Catch2 TinyGLTF::TinyGLTF draco::draco OpenVDB::openvdb)
+target_link_libraries(lucent_tests PRIVATE lucent::baker Catch2::Catch2 TinyGLTF::TinyGLTF draco::draco OpenVDB::openvdb TBB::tbb)
 target_compile_options(lucent_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(lucent_tests PRIVATE
   LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -8,6 +8,8 @@
 #include "lucent/baker/pipeline.hpp"
 #include "lucent/baker/samples.hpp"
 
+#include <tbb/global_control.h>
+
 #include <cmath>
 
 using namespace lucent;
@@ -309,4 +311,23 @@ TEST_CASE("cells are deterministic", "[cells]") {
         REQUIRE(a.cells.cells[i].point == b.cells.cells[i].point);
     }
     CHECK(a.cells.vertex_cell == b.cells.vertex_cell);
+}
+
+TEST_CASE("cells are bit-identical for 1, 2 and 8 threads", "[cells]") {
+    const Scene scene = make_sample("bottle");
+    std::vector<CellsResult> runs;
+    for (size_t threads : {1u, 2u, 8u}) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        runs.push_back(cells_of(scene, 48));
+    }
+    for (size_t r = 1; r < runs.size(); ++r) {
+        INFO("run " << r);
+        REQUIRE(runs[r].cells.cells.size() == runs[0].cells.cells.size());
+        for (size_t i = 0; i < runs[0].cells.cells.size(); ++i) {
+            REQUIRE(runs[r].cells.cells[i].voxel == runs[0].cells.cells[i].voxel);
+            REQUIRE(runs[r].cells.cells[i].point == runs[0].cells.cells[i].point);
+        }
+        CHECK(runs[r].cells.vertex_cell == runs[0].cells.vertex_cell);
+        CHECK(runs[r].voxels.inside == runs[0].voxels.inside);
+    }
 }

@@ -7,7 +7,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <tbb/global_control.h>
+
 #include <cstdio>
+#include <memory>
 
 namespace lucent::cli {
 namespace {
@@ -23,7 +26,7 @@ uint32_t parse_resolution(const std::string& s) {
 int parse_index(const std::string& s) {
     char* end = nullptr;
     const long v = std::strtol(s.c_str(), &end, 10);
-    if (s.empty() || *end != '\0' || v < 0 || v > 1000000000) throw Error(Status::usage, "--mesh must be a mesh index, not '" + s + "'");
+    if (s.empty() || *end != '\0' || v < 0 || v > 1000000000) throw Error(Status::usage, "expected a non-negative integer, not '" + s + "'");
     return int(v);
 }
 
@@ -37,6 +40,13 @@ int run_cells(const Args& args) {
     const std::string endpoints = args.get("endpoints", "surface");
     if (endpoints != "surface" && endpoints != "center" && endpoints != "centre")
         throw Error(Status::usage, "--endpoints must be surface or center, not '" + endpoints + "'");
+    // 0: TBB's default (every core). The output does not depend on it.
+    std::unique_ptr<tbb::global_control> threads;
+    if (args.has("threads")) {
+        const int k = parse_index(args.get("threads"));
+        if (k < 1) throw Error(Status::usage, "--threads must be at least 1");
+        threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(k));
+    }
     const CellsResult r = run_to_cells(scene, job);
     const Grid& g = r.cells.grid;
     if (args.has("vdb")) write_vdb(r.solid_ptrs, r.voxels, r.cells, args.get("vdb"));
@@ -100,6 +110,7 @@ const Command cells_command = {
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},
         {"mesh", 0, "INDEX", "the mesh to bake when several have baked media"},
         {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},
+        {"threads", 'j', "K", "worker threads (default: all cores; the output is the same for any K)"},
     },
     1, 1, run_cells};
 

@@ -10,6 +10,10 @@
 #include <deque>
 #include <numeric>
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 namespace lucent {
 namespace {
 
@@ -195,11 +199,34 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
 
     // Cells: voxels overlapping visible triangles; the representative surface
     // point is the triangle point in the voxel nearest its centre.
-    std::unordered_map<size_t, Candidate> found;
-    for (size_t m = 0; m < solids.size(); ++m) {
-        const Solid& s = *solids[m];
-        for (size_t t = 0; t < s.triangles.size(); ++t) {
-            if (!visible[m][t]) continue;
+    // Each thread collects candidates for its triangles; merging keeps, per
+    // voxel, the nearest point with ties broken by (solid, triangle), a total
+    // order, so the result is the same for any thread count and split.
+    using CandidateMap = std::unordered_map<size_t, Candidate>;
+    auto offer = [](CandidateMap& map, size_t id, const Vec3& p, double d2, uint32_t m, uint32_t t,
+                    const std::vector<uint64_t>& components) {
+        auto [it, inserted] = map.try_emplace(id);
+        Candidate& cand = it->second;
+        if (inserted || d2 < cand.d2 || (d2 == cand.d2 && std::make_pair(m, t) < std::make_pair(cand.solid, cand.triangle))) {
+            cand.point = p;
+            cand.d2 = d2;
+            cand.solid = m;
+            cand.triangle = t;
+        }
+        for (uint64_t c : components)
+            if (std::find(cand.components.begin(), cand.components.end(), c) == cand.components.end())
+                cand.components.push_back(c);
+    };
+    std::vector<std::pair<uint32_t, uint32_t>> work;  // (solid, triangle) of the visible triangles
+    for (size_t m = 0; m < solids.size(); ++m)
+        for (size_t t = 0; t < solids[m]->triangles.size(); ++t)
+            if (visible[m][t]) work.emplace_back(uint32_t(m), uint32_t(t));
+    tbb::enumerable_thread_specific<CandidateMap> partial;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, work.size(), 256), [&](const tbb::blocked_range<size_t>& range) {
+        CandidateMap& local = partial.local();
+        for (size_t w = range.begin(); w != range.end(); ++w) {
+            const size_t m = work[w].first, t = work[w].second;
+            const Solid& s = *solids[m];
             const Vec3& A = s.points[s.triangles[t][0]];
             const Vec3& B = s.points[s.triangles[t][1]];
             const Vec3& C = s.points[s.triangles[t][2]];
@@ -246,20 +273,14 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                         const Vec3 centre = g.centre(i, j, k);
                         const double d2 = dist2(p, centre);
                         const size_t id = g.index(i, j, k);
-                        auto [it, inserted] = found.try_emplace(id);
-                        Candidate& cand = it->second;
-                        if (inserted || d2 < cand.d2 ||
-                            (d2 == cand.d2 && std::make_pair(uint32_t(m), uint32_t(t)) < std::make_pair(cand.solid, cand.triangle))) {
-                            cand.point = p;
-                            cand.d2 = d2;
-                            cand.solid = uint32_t(m);
-                            cand.triangle = uint32_t(t);
-                        }
-                        if (std::find(cand.components.begin(), cand.components.end(), component) == cand.components.end())
-                            cand.components.push_back(component);
+                        offer(local, id, p, d2, uint32_t(m), uint32_t(t), {component});
                     }
         }
-    }
+    });
+    CandidateMap found;
+    for (CandidateMap& local : partial)
+        for (auto& [id, cand] : local) offer(found, id, cand.point, cand.d2, cand.solid, cand.triangle, cand.components);
+    for (auto& entry : found) std::sort(entry.second.components.begin(), entry.second.components.end());
 
     // Number the cells along the Hilbert curve (ties impossible: one cell per voxel).
     const int bits = hilbert_bits_for(std::max({g.dims[0], g.dims[1], g.dims[2]}));
@@ -294,11 +315,12 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
             std::vector<uint32_t>& result = out.vertex_cell[m][k];
             result.assign(welded.size(), no_cell);
             out.vertices += welded.size();
-            for (size_t v = 0; v < welded.size(); ++v) {
+            // Each vertex only reads shared state and writes its own slot.
+            tbb::parallel_for(size_t(0), welded.size(), [&](size_t v) {
                 const uint32_t w = welded[v];
                 const uint64_t comp = (uint64_t(m) << 32) | vertex_component[m][w];
                 auto list = cells_of_component.find(comp);
-                if (list == cells_of_component.end()) continue;  // a hidden surface
+                if (list == cells_of_component.end()) return;  // a hidden surface
                 const Vec3& p = s.points[w];
                 const std::array<uint32_t, 3> home = g.voxel_of(p);
                 uint32_t best = no_cell;
@@ -327,8 +349,8 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                 if (best == no_cell)
                     for (uint32_t id : list->second) consider(id);
                 result[v] = best;
-                out.vertices_mapped += best != no_cell;
-            }
+            });
+            for (uint32_t c : result) out.vertices_mapped += c != no_cell;
         }
     }
     return out;

@@ -4,6 +4,7 @@
 #include "lucent/baker/error.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -73,7 +74,10 @@ Voxelization voxelize(const std::vector<const Solid*>& solids, const Grid& grid)
     vox.grid = grid;
     vox.media = solids.size();
     const double h = grid.voxel_size;
-    for (int axis = 0; axis < 3; ++axis) {
+    // The three axes' lines are independent: one task each. Within a line,
+    // crossings are sorted afterwards, so the result does not depend on the
+    // thread count.
+    tbb::parallel_for(0, 3, [&](int axis) {
         const size_t u = size_t((axis + 1) % 3), v = size_t((axis + 2) % 3);
         auto& lines = vox.crossings[size_t(axis)];
         lines.assign(size_t(grid.dims[u]) * grid.dims[v], {});
@@ -126,12 +130,12 @@ Voxelization voxelize(const std::vector<const Solid*>& solids, const Grid& grid)
             std::sort(line.begin(), line.end(), [](const Crossing& p, const Crossing& q) {
                 return p.t != q.t ? p.t < q.t : p.medium != q.medium ? p.medium < q.medium : p.triangle < q.triangle;
             });
-    }
+    });
     // Inside: the winding number along x, crossings at t <= centre counted
     // before it (a centre on a face is taken as just past it).
     vox.inside.assign(solids.size(), std::vector<uint8_t>(grid.voxel_count(), 0));
-    std::vector<int> winding(solids.size());
-    for (uint32_t k = 0; k < grid.dims[2]; ++k)
+    tbb::parallel_for(uint32_t(0), grid.dims[2], [&](uint32_t k) {
+        std::vector<int> winding(solids.size());
         for (uint32_t j = 0; j < grid.dims[1]; ++j) {
             const auto& line = vox.crossings[0][vox.line_index(0, j, k)];
             std::fill(winding.begin(), winding.end(), 0);
@@ -146,6 +150,7 @@ Voxelization voxelize(const std::vector<const Solid*>& solids, const Grid& grid)
                     if (winding[m] != 0) vox.inside[m][grid.index(i, j, k)] = 1;
             }
         }
+    });
     return vox;
 }
 

@@ -19,7 +19,7 @@
 // one for the baseline, and each child's peak RSS is read with wait4, so the
 // numbers are per configuration and do not accumulate (they include loading
 // and checking the input). Times are medians of several runs (one run where a
-// run is slow). lucent is single-threaded for now; the goal is N = 256 under
+// run is slow). lucent runs its stages on TBB (all cores); the goal is N = 256 under
 // one second on 2 cores.
 //
 // Usage: bench_cells [samples-dir] [cgal-data-dir] [runs]
@@ -322,7 +322,7 @@ int main(int argc, char** argv) {
     const std::vector<std::string> inputs = {samples + "/bottle.glb", meshes + corpus[0], meshes + corpus[1]};
 
     std::printf("lucent Grid + Cells vs CGAL Side_of_triangle_mesh at every voxel centre\n");
-    std::printf("lucent is single-threaded (goal: N=256 total < 1000 ms on 2 cores); %u hardware threads here\n",
+    std::printf("lucent runs on TBB, all cores (goal: N=256 total < 1000 ms on 2 cores); %u hardware threads here\n",
                 std::thread::hardware_concurrency());
     std::printf("times: medians of up to %d runs (runs over %.0f s are not repeated); RSS: peak of each forked child\n",
                 runs, slow_run_s);

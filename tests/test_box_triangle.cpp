@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include "lucent/baker/box_triangle.hpp"
+#include "lucent/baker/vec3.hpp"
 
 #include <algorithm>
 #include <cfloat>
@@ -19,13 +20,6 @@ using namespace lucent;
 
 namespace {
 
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 mul(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 
 const Box3 kUnit{{0, 0, 0}, {1, 1, 1}};

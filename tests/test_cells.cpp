@@ -7,6 +7,7 @@
 #include "lucent/baker/hilbert.hpp"
 #include "lucent/baker/pipeline.hpp"
 #include "lucent/baker/samples.hpp"
+#include "lucent/baker/vec3.hpp"
 
 #include <tbb/global_control.h>
 
@@ -26,12 +27,7 @@ CellsResult cells_of(const Scene& scene, uint32_t n) {
 
 double surface_area(const Solid& s) {
     double a = 0.0;
-    for (const auto& t : s.triangles) {
-        const Vec3 &p = s.points[t[0]], &q = s.points[t[1]], &r = s.points[t[2]];
-        const Vec3 u{q[0] - p[0], q[1] - p[1], q[2] - p[2]}, v{r[0] - p[0], r[1] - p[1], r[2] - p[2]};
-        a += 0.5 * std::sqrt(std::pow(u[1] * v[2] - u[2] * v[1], 2) + std::pow(u[2] * v[0] - u[0] * v[2], 2) +
-                             std::pow(u[0] * v[1] - u[1] * v[0], 2));
-    }
+    for (const auto& t : s.triangles) a += 0.5 * double_area(s.points[t[0]], s.points[t[1]], s.points[t[2]]);
     return a;
 }
 

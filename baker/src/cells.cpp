@@ -4,6 +4,7 @@
 #include "lucent/baker/box_triangle.hpp"
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/hilbert.hpp"
+#include "lucent/baker/vec3.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,11 +17,6 @@
 
 namespace lucent {
 namespace {
-
-double dist2(const Vec3& a, const Vec3& b) {
-    const double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
-    return x * x + y * y + z * z;
-}
 
 // Per-solid connected components of the welded surface.
 std::vector<uint32_t> triangle_components(const Solid& s, uint32_t& count) {
@@ -69,9 +65,7 @@ Vec3 polygon_point(const std::vector<Vec3>& poly, const Box3& box) {
     double total = 0.0;
     for (size_t i = 1; i + 1 < poly.size(); ++i) {
         const Vec3 &p0 = poly[0], &p1 = poly[i], &p2 = poly[i + 1];
-        const Vec3 u{p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]}, v{p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
-        const double area = std::sqrt(std::pow(u[1] * v[2] - u[2] * v[1], 2) + std::pow(u[2] * v[0] - u[0] * v[2], 2) +
-                                      std::pow(u[0] * v[1] - u[1] * v[0], 2));
+        const double area = double_area(p0, p1, p2);
         for (size_t a = 0; a < 3; ++a) sum[a] += area * (p0[a] + p1[a] + p2[a]) / 3.0;
         total += area;
     }
@@ -271,7 +265,7 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                         if (upper_only) continue;
                         const Vec3 p = polygon_point(part, box);
                         const Vec3 centre = g.centre(i, j, k);
-                        const double d2 = dist2(p, centre);
+                        const double d2 = distance_squared(p, centre);
                         const size_t id = g.index(i, j, k);
                         offer(local, id, p, d2, uint32_t(m), uint32_t(t), {component});
                     }
@@ -328,7 +322,7 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                 auto consider = [&](uint32_t id) {
                     const Candidate& cand = found.at(g.index(out.cells[id].voxel[0], out.cells[id].voxel[1], out.cells[id].voxel[2]));
                     if (std::find(cand.components.begin(), cand.components.end(), comp) == cand.components.end()) return;
-                    const double d2 = dist2(p, out.cells[id].point);
+                    const double d2 = distance_squared(p, out.cells[id].point);
                     if (best == no_cell || d2 < best_d2 || (d2 == best_d2 && id < best)) { best = id; best_d2 = d2; }
                 };
                 const uint32_t own = out.cell_at(home);

@@ -2,6 +2,7 @@
 #include "lucent/baker/grid.hpp"
 
 #include "lucent/baker/error.hpp"
+#include "lucent/baker/vec3.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <tbb/parallel_for.h>
@@ -105,8 +106,7 @@ Voxelization voxelize(const std::vector<const Solid*>& solids, const Grid& grid)
                     !range(v, std::min({A[v], B[v], C[v]}) - 1e-9 * h, std::max({A[v], B[v], C[v]}) + 1e-9 * h, v0, v1))
                     continue;
                 // Plane: n . x = n . A, solved for the axis coordinate.
-                const Vec3 e1{B[0] - A[0], B[1] - A[1], B[2] - A[2]}, e2{C[0] - A[0], C[1] - A[1], C[2] - A[2]};
-                const Vec3 n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+                const Vec3 n = cross(sub(B, A), sub(C, A));
                 for (uint32_t jv = v0; jv <= v1; ++jv)
                     for (uint32_t ju = u0; ju <= u1; ++ju) {
                         const double pu = grid.origin[u] + (ju + 0.5) * h, pv = grid.origin[v] + (jv + 0.5) * h;

@@ -2,6 +2,7 @@
 #include "lucent/baker/write.hpp"
 
 #include "lucent/baker/error.hpp"
+#include "lucent/baker/vec3.hpp"
 #include "lucent/version.hpp"
 
 #include <tiny_gltf.h>
@@ -191,11 +192,9 @@ struct File {
 };
 
 Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
-    const Vec3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    Vec3 n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (len > 0) for (double& x : n) x /= len;
-    return n;
+    const Vec3 n = cross(sub(b, a), sub(c, a));
+    const double len = length(n);
+    return len > 0 ? mul(n, 1.0 / len) : n;
 }
 
 void write_text_mesh(const Scene& scene, const std::string& path, const std::string& ext, const WriteOptions& opt) {

@@ -327,3 +327,19 @@ TEST_CASE("cells are bit-identical for 1, 2 and 8 threads", "[cells]") {
         CHECK(runs[r].voxels.inside == runs[0].voxels.inside);
     }
 }
+
+TEST_CASE("grid lines through vertices and shared edges count once", "[cells]") {
+    // An octahedron |x| + |y| + |z| <= 4.5 at N = 11: voxel size 1, centres on
+    // the integers, so grid lines run exactly through its six vertices and
+    // across its shared edges. Exactly the integer points with
+    // |i| + |j| + |k| <= 4 are inside: (2n+1)(2n^2+2n+3)/3 = 129 for n = 4.
+    Primitive p;
+    const double a = 4.5;
+    p.positions = {{a, 0, 0}, {-a, 0, 0}, {0, a, 0}, {0, -a, 0}, {0, 0, a}, {0, 0, -a}};
+    p.indices = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+    const CellsResult r = cells_of(scene_with(p), 11);
+    REQUIRE(r.voxels.grid.voxel_size == 1.0);
+    REQUIRE(r.voxels.grid.centre(5, 5, 5) == Vec3{0, 0, 0});
+    CHECK(r.cells.inside_voxels[0] == 129u);
+    CHECK(r.cells.vertices_mapped == 6u);
+}

@@ -17,3 +17,16 @@ foreach(fmt glb gltf obj ply stl off)
     set_tests_properties(fuzz_replay.${fmt} PROPERTIES TIMEOUT 120)
   endif()
 endforeach()
+
+# The grid and cells stages on small generated soups.
+if(LUCENT_BUILD_FUZZ)
+  add_executable(fuzz_cells fuzz_cells.cpp)
+  target_compile_options(fuzz_cells PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_cells PRIVATE -fsanitize=fuzzer,address,undefined)
+else()
+  add_executable(fuzz_cells fuzz_cells.cpp replay_main.cpp)
+  # corpus_cells: inputs libFuzzer found (kept small), plus the shared corpus.
+  add_test(NAME fuzz_replay.cells COMMAND fuzz_cells "${CMAKE_CURRENT_SOURCE_DIR}/corpus_cells" ${LUCENT_FUZZ_CORPUS})
+  set_tests_properties(fuzz_replay.cells PROPERTIES TIMEOUT 120)
+endif()
+target_link_libraries(fuzz_cells PRIVATE lucent::baker)

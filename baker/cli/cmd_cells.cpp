@@ -9,8 +9,11 @@
 
 #include <tbb/global_control.h>
 
+#include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <memory>
+#include <unistd.h>
 
 namespace lucent::cli {
 namespace {
@@ -47,6 +50,19 @@ int run_cells(const Args& args) {
         if (k < 1) throw Error(Status::usage, "--threads must be at least 1");
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(k));
     }
+    // Stage progress on stderr when it is a terminal (or with -v), quiet in pipelines.
+    const bool verbose = args.has("verbose") || ::isatty(2);
+    const auto start = std::chrono::steady_clock::now();
+    auto last = start;
+    std::string current;
+    job.on_stage = [&](const char* name) {
+        if (!verbose) return;
+        const auto now = std::chrono::steady_clock::now();
+        if (!current.empty())
+            std::fprintf(stderr, "lucent: %s: %.2f s\n", current.c_str(), std::chrono::duration<double>(now - last).count());
+        current = std::strcmp(name, "done") == 0 ? "" : name;
+        last = now;
+    };
     const CellsResult r = run_to_cells(scene, job);
     const Grid& g = r.cells.grid;
     if (args.has("vdb")) write_vdb(r.solid_ptrs, r.voxels, r.cells, args.get("vdb"));
@@ -111,6 +127,7 @@ const Command cells_command = {
         {"mesh", 0, "INDEX", "the mesh to bake when several have baked media"},
         {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},
         {"threads", 'j', "K", "worker threads (default: all cores; the output is the same for any K)"},
+        {"verbose", 'v', "", "report each stage's time on stderr (default when stderr is a terminal)"},
     },
     1, 1, run_cells};
 

@@ -8,6 +8,10 @@ namespace lucent {
 
 CellsResult run_to_cells(const Scene& scene, const CellsJob& job) {
     CellsResult r;
+    auto stage = [&](const char* name) {
+        if (job.on_stage) job.on_stage(name);
+    };
+    stage("check");
     CheckSceneOptions copts;
     copts.materials = job.materials;
     copts.self_intersections = job.self_intersections;
@@ -33,9 +37,12 @@ CellsResult run_to_cells(const Scene& scene, const CellsJob& job) {
     for (size_t i = 0; i < all.size(); ++i)
         if (r.report.media[i].baked && all[i].mesh == r.mesh) r.solids.push_back(std::move(all[i]));
     for (const Solid& s : r.solids) r.solid_ptrs.push_back(&s);
+    stage("grid");
     const Grid grid = make_grid(r.solid_ptrs, job.resolution);
     r.voxels = voxelize(r.solid_ptrs, grid);
+    stage("cells");
     r.cells = extract_cells(r.solid_ptrs, r.voxels);
+    stage("done");
     return r;
 }
 

@@ -11,6 +11,7 @@
 #include "lucent/baker/grid.hpp"
 #include "lucent/baker/solids.hpp"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@ struct CellsJob {
     std::vector<std::string> materials;  // as CheckSceneOptions::materials
     int mesh = -1;                       // -1: the only mesh with baked media
     bool self_intersections = true;      // check them (refusing the input if any)
+    // Called as each stage starts ("check", "grid", "cells"), for progress
+    // output; may be empty.
+    std::function<void(const char* stage)> on_stage;
 };
 
 struct CellsResult {

@@ -343,3 +343,91 @@ TEST_CASE("grid lines through vertices and shared edges count once", "[cells]") 
     CHECK(r.cells.inside_voxels[0] == 129u);
     CHECK(r.cells.vertices_mapped == 6u);
 }
+
+namespace {
+
+// A closed solid is entered as often as it is left along every grid line,
+// and every crossing lies inside its triangle's extent along the line.
+void require_balanced_lines(const std::vector<const Solid*>& solids, const Voxelization& vox) {
+    for (int axis = 0; axis < 3; ++axis)
+        for (const auto& line : vox.crossings[size_t(axis)]) {
+            std::vector<int> sum(solids.size(), 0);
+            for (const Crossing& x : line) {
+                const Solid& s = *solids[x.medium];
+                const auto& t = s.triangles[x.triangle];
+                const double lo = std::min({s.points[t[0]][size_t(axis)], s.points[t[1]][size_t(axis)], s.points[t[2]][size_t(axis)]});
+                const double hi = std::max({s.points[t[0]][size_t(axis)], s.points[t[1]][size_t(axis)], s.points[t[2]][size_t(axis)]});
+                REQUIRE(x.t >= lo);
+                REQUIRE(x.t <= hi);
+                sum[x.medium] += x.sign;
+            }
+            for (int w : sum) REQUIRE(w == 0);
+        }
+}
+
+Solid solid_of(std::vector<Vec3> points, std::vector<std::array<uint32_t, 3>> triangles) {
+    Solid s;
+    s.points = std::move(points);
+    s.triangles = std::move(triangles);
+    return s;
+}
+
+}  // namespace
+
+TEST_CASE("every grid line enters and leaves each medium equally often", "[cells]") {
+    for (const char* name : {"cube-cavity", "torus", "bottle"})
+        for (uint32_t n : {17u, 64u}) {
+            INFO(name << " N = " << n);
+            const CellsResult r = cells_of(make_sample(name), n);
+            require_balanced_lines(r.solid_ptrs, r.voxels);
+        }
+}
+
+TEST_CASE("a vertex exactly on a centre line far from the origin keeps its line", "[cells]") {
+    // Found by review: with coordinates ~1e7 voxels from the origin, the
+    // candidate-line range rounded a bound that equals a centre coordinate
+    // past that centre, dropping one face's crossing and flooding the rest
+    // of the line with "inside".
+    for (double off : {0.0, 1e5, 1e7, 1e8})
+        for (uint32_t n : {8u, 64u}) {
+            INFO("offset " << off << " N = " << n);
+            const double y0 = off + 0.1234, z0 = off * 0.7 + 0.377;
+            Solid s = solid_of({{0, y0, z0}, {1, y0 + 3, z0 - 1}, {1, y0 + 3, z0 + 1}, {1, y0 - 3, z0}},
+                               {{1, 2, 3}, {0, 2, 1}, {0, 3, 2}, {0, 1, 3}});
+            std::vector<const Solid*> ptrs{&s};
+            const Grid g = make_grid(ptrs, n);
+            const uint32_t jy = uint32_t((y0 - g.origin[1]) / g.voxel_size), jz = uint32_t((z0 - g.origin[2]) / g.voxel_size);
+            s.points[0][1] = g.origin[1] + (jy + 0.5) * g.voxel_size;
+            s.points[0][2] = g.origin[2] + (jz + 0.5) * g.voxel_size;
+            const Voxelization vox = voxelize(ptrs, g);
+            require_balanced_lines(ptrs, vox);
+            for (uint32_t k = 0; k < g.dims[2]; ++k)
+                for (uint32_t j = 0; j < g.dims[1]; ++j)
+                    for (uint32_t i = 0; i < g.dims[0]; ++i)
+                        if (g.centre(i, j, k)[0] > 1.0) REQUIRE(vox.inside[0][g.index(i, j, k)] == 0);
+        }
+}
+
+TEST_CASE("a face that is a sliver in projection gets a finite crossing", "[cells]") {
+    // Found by review: the plane equation divided by a normal component that
+    // cancelled to zero although the exact projected orientation is not
+    // zero, giving t = NaN and breaking the sort and the winding count.
+    const Vec3 A{0.5, -0.21048231175777737, 0.078638604706429388}, B{0.5, 0.33944289309801623, 0.22361045504380195},
+        C{2, 0.37138412891918537, 0.23203083661236729}, D{1, 0.029195592288403432, 0.76232139360688544};
+    std::vector<Vec3> pts = {{-1, -1.3, -1.3}, {-0.5, -1.3, -1.3}, {-1, -0.8, -1.3}, {-1, -1.3, -0.8},
+                             {3, 7, 7},       {2.5, 7, 7},       {3, 6.5, 7},     {3, 7, 6.5},
+                             A,               B,                 C,               D};
+    // Each tetrahedron oriented outward by the sign of its volume.
+    std::vector<std::array<uint32_t, 3>> tris;
+    for (uint32_t o : {0u, 4u, 8u}) {
+        const Vec3 &a = pts[o], &b = pts[o + 1], &c = pts[o + 2], &d = pts[o + 3];
+        const double vol = dot(cross(sub(b, a), sub(c, a)), sub(d, a));
+        if (vol < 0) tris.insert(tris.end(), {{o, o + 1, o + 2}, {o, o + 3, o + 1}, {o + 1, o + 3, o + 2}, {o, o + 2, o + 3}});
+        else tris.insert(tris.end(), {{o, o + 2, o + 1}, {o, o + 1, o + 3}, {o + 1, o + 2, o + 3}, {o, o + 3, o + 2}});
+    }
+    Solid s = solid_of(pts, tris);
+    REQUIRE(check_solid(s).signed_volume > 0);
+    std::vector<const Solid*> ptrs{&s};
+    const Voxelization vox = voxelize(ptrs, make_grid(ptrs, 16));
+    require_balanced_lines(ptrs, vox);
+}

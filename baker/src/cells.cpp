@@ -235,8 +235,11 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
             std::array<uint32_t, 3> v0 = g.voxel_of(lo), v1 = g.voxel_of(hi);
             for (size_t a = 0; a < 3; ++a) {
                 const double fl = (lo[a] - g.origin[a]) / g.voxel_size, fh = (hi[a] - g.origin[a]) / g.voxel_size;
-                if (v0[a] > 0 && fl - std::floor(fl) < 1e-9) --v0[a];
-                if (v1[a] + 1 < g.dims[a] && std::ceil(fh) - fh < 1e-9) ++v1[a];
+                // The division's rounding grows with the distance from the
+                // origin in voxels; so does the tolerance.
+                const double tol = 1e-9 + 1e-14 * (std::fabs(lo[a]) + std::fabs(hi[a]) + std::fabs(g.origin[a])) / g.voxel_size;
+                if (v0[a] > 0 && fl - std::floor(fl) < tol) --v0[a];
+                if (v1[a] + 1 < g.dims[a] && std::ceil(fh) - fh < tol) ++v1[a];
             }
             const uint64_t component = (uint64_t(m) << 32) | vertex_component[m][s.triangles[t][0]];
             for (uint32_t k = v0[2]; k <= v1[2]; ++k)
@@ -330,7 +333,10 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                 // Neighbours out to two voxels (vertices on voxel boundaries,
                 // surfaces that leave the vertex's own voxel), then every cell
                 // of the component.
-                for (int r = 1; r <= 2 && best == no_cell; ++r)
+                // Both rings are searched whole: the nearest cell within two
+                // voxels wins, not the first ring that has one.
+                const bool search_rings = best == no_cell;
+                for (int r = 1; r <= 2 && search_rings; ++r)
                     for (int dz = -r; dz <= r; ++dz)
                         for (int dy = -r; dy <= r; ++dy)
                             for (int dx = -r; dx <= r; ++dx) {

@@ -2,7 +2,6 @@
 #include "lucent/baker/grid.hpp"
 
 #include "lucent/baker/error.hpp"
-#include "lucent/baker/vec3.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <tbb/parallel_for.h>
@@ -26,6 +25,26 @@ int perturbed_orientation(const P2& a, const P2& b, const P2& p) {
     if (a.y() != b.y()) return a.y() > b.y() ? 1 : -1;
     if (a.x() != b.x()) return b.x() > a.x() ? 1 : -1;
     return 0;  // a == b: a degenerate edge
+}
+
+// Where the line (u, v) = (pu, pv) meets the triangle, along the axis: the
+// barycentric mix of the vertices' axis coordinates, with weights from the
+// projected sub-triangle areas. Unlike solving the plane equation (which
+// divides by the normal's axis component, zero in floating point for a
+// sliver that is exactly not edge-on), it is always finite and inside the
+// triangle's extent.
+double crossing_coordinate(const Vec3& A, const Vec3& B, const Vec3& C, size_t axis, size_t u, size_t v, double pu,
+                           double pv, int facing, double lo_t, double hi_t) {
+    auto area = [&](const Vec3& p, const Vec3& q) {
+        return (q[u] - p[u]) * (pv - p[v]) - (q[v] - p[v]) * (pu - p[u]);
+    };
+    const double wa = std::max(0.0, facing * area(B, C));
+    const double wb = std::max(0.0, facing * area(C, A));
+    const double wc = std::max(0.0, facing * area(A, B));
+    const double sum = wa + wb + wc;
+    if (!(sum > 0.0) || !std::isfinite(sum)) return 0.5 * (lo_t + hi_t);
+    const double t = (wa * A[axis] + wb * B[axis] + wc * C[axis]) / sum;
+    return std::min(hi_t, std::max(lo_t, t));
 }
 
 }  // namespace
@@ -92,21 +111,25 @@ Voxelization voxelize(const std::vector<const Solid*>& solids, const Grid& grid)
                 const CGAL::Orientation facing = CGAL::orientation(a, b, c);
                 if (facing == CGAL::COLLINEAR) continue;  // edge-on: the perturbed lines miss it
                 const int f = facing == CGAL::LEFT_TURN ? 1 : -1;
-                // Lines whose centre coordinates fall in the projected bounds.
+                // Candidate lines: those whose centres fall in the projected
+                // bounds, widened by a whole line each way, because the division
+                // here rounds differently from the centres' own formula (far
+                // from the origin a bound equal to a centre could otherwise
+                // drop its line). The exact perturbed test below decides.
                 auto range = [&](size_t ax, double lo_c, double hi_c, uint32_t& first, uint32_t& last) {
-                    const double l = std::ceil((lo_c - grid.origin[ax]) / h - 0.5);
-                    const double r = std::floor((hi_c - grid.origin[ax]) / h - 0.5);
+                    const double l = std::ceil((lo_c - grid.origin[ax]) / h - 0.5) - 1.0;
+                    const double r = std::floor((hi_c - grid.origin[ax]) / h - 0.5) + 1.0;
+                    if (!(l <= r) || r < 0.0 || l > double(grid.dims[ax]) - 1.0) return false;
                     first = uint32_t(std::max(0.0, l));
                     last = uint32_t(std::min(double(grid.dims[ax]) - 1.0, r));
-                    return l <= r && r >= 0.0 && l <= double(grid.dims[ax]) - 1.0;
+                    return true;
                 };
                 uint32_t u0, u1, v0, v1;
-                // One line of slack each way: the perturbed test decides.
-                if (!range(u, std::min({A[u], B[u], C[u]}) - 1e-9 * h, std::max({A[u], B[u], C[u]}) + 1e-9 * h, u0, u1) ||
-                    !range(v, std::min({A[v], B[v], C[v]}) - 1e-9 * h, std::max({A[v], B[v], C[v]}) + 1e-9 * h, v0, v1))
+                if (!range(u, std::min({A[u], B[u], C[u]}), std::max({A[u], B[u], C[u]}), u0, u1) ||
+                    !range(v, std::min({A[v], B[v], C[v]}), std::max({A[v], B[v], C[v]}), v0, v1))
                     continue;
-                // Plane: n . x = n . A, solved for the axis coordinate.
-                const Vec3 n = cross(sub(B, A), sub(C, A));
+                const double lo_t = std::min({A[size_t(axis)], B[size_t(axis)], C[size_t(axis)]});
+                const double hi_t = std::max({A[size_t(axis)], B[size_t(axis)], C[size_t(axis)]});
                 for (uint32_t jv = v0; jv <= v1; ++jv)
                     for (uint32_t ju = u0; ju <= u1; ++ju) {
                         const double pu = grid.origin[u] + (ju + 0.5) * h, pv = grid.origin[v] + (jv + 0.5) * h;
@@ -115,7 +138,7 @@ Voxelization voxelize(const std::vector<const Solid*>& solids, const Grid& grid)
                             perturbed_orientation(c, a, p) != f)
                             continue;
                         Crossing x;
-                        x.t = A[size_t(axis)] - (n[u] * (pu - A[u]) + n[v] * (pv - A[v])) / n[size_t(axis)];
+                        x.t = crossing_coordinate(A, B, C, size_t(axis), u, v, pu, pv, f, lo_t, hi_t);
                         // The triangle's normal along the axis has the sign of
                         // its projected orientation: facing -axis means the line
                         // (going +axis) enters the medium there.

@@ -19,7 +19,8 @@
 //
 // Every original vertex of a visible surface component is mapped to a cell
 // that holds its own component: its voxel's cell when that holds it, else the
-// nearest such cell (by representative point). Vertices of surfaces no light
+// nearest such cell (by representative point) within two voxels, else the
+// nearest of all its component's cells. Vertices of surfaces no light
 // reaches from outside (enclosed cavity walls, media hidden inside others)
 // get no_cell.
 #pragma once

@@ -28,6 +28,13 @@ struct CellsJob {
 };
 
 struct CellsResult {
+    CellsResult() = default;
+    // solid_ptrs point into solids: moving keeps them valid, copying would not.
+    CellsResult(CellsResult&&) = default;
+    CellsResult& operator=(CellsResult&&) = default;
+    CellsResult(const CellsResult&) = delete;
+    CellsResult& operator=(const CellsResult&) = delete;
+
     CheckReport report;
     int mesh = 0;
     std::vector<Solid> solids;  // the baked media of that mesh, in report order

@@ -412,20 +412,27 @@ void pad4(std::vector<unsigned char>& buf) {
 // Draco encoder (gltf-pipeline, Blender, glTF-Transform) writes it. Without
 // it, the primitive is the test-local non-indexed form; the Draco stream
 // still carries the faces, which a loader must take from the decoded mesh.
-void write_draco_gltf(const Scene& scene, const std::string& lucent_glb, const std::string& out, int quantization_bits,
-                      bool with_indices) {
-    tinygltf::Model src;
+// A model with lucent's .glb's materials and extensions, for a variant that
+// re-encodes its geometry; `extension` becomes used and required.
+tinygltf::Model variant_of(const std::string& lucent_glb, const char* extension, tinygltf::Model& src) {
     REQUIRE(load_glb_with_tinygltf(lucent_glb, src));
     tinygltf::Model model;
     model.asset.version = "2.0";
-    model.asset.generator = "lucent test_formats (Draco)";
+    model.asset.generator = std::string("lucent test_formats (") + extension + ")";
     model.materials = src.materials;
+    model.extensionsUsed = src.extensionsUsed;
+    model.extensionsUsed.push_back(extension);
+    model.extensionsRequired.push_back(extension);
+    return model;
+}
+
+void write_draco_gltf(const Scene& scene, const std::string& lucent_glb, const std::string& out, int quantization_bits,
+                      bool with_indices) {
+    tinygltf::Model src;
+    tinygltf::Model model = variant_of(lucent_glb, "KHR_draco_mesh_compression", src);
     model.nodes = src.nodes;
     model.scenes = src.scenes;
     model.defaultScene = src.defaultScene;
-    model.extensionsUsed = src.extensionsUsed;
-    model.extensionsUsed.push_back("KHR_draco_mesh_compression");
-    model.extensionsRequired.push_back("KHR_draco_mesh_compression");
     std::vector<unsigned char> buf;
     for (const Mesh& mesh : scene.meshes) {
         tinygltf::Mesh gm;
@@ -499,14 +506,7 @@ struct Quantization {
 // returned per mesh.
 std::vector<Quantization> write_quantized_gltf(const Scene& scene, const std::string& lucent_glb, const std::string& out) {
     tinygltf::Model src;
-    REQUIRE(load_glb_with_tinygltf(lucent_glb, src));
-    tinygltf::Model model;
-    model.asset.version = "2.0";
-    model.asset.generator = "lucent test_formats (KHR_mesh_quantization)";
-    model.materials = src.materials;
-    model.extensionsUsed = src.extensionsUsed;
-    model.extensionsUsed.push_back("KHR_mesh_quantization");
-    model.extensionsRequired.push_back("KHR_mesh_quantization");
+    tinygltf::Model model = variant_of(lucent_glb, "KHR_mesh_quantization", src);
     std::vector<unsigned char> buf;
     std::vector<Quantization> quant;
     tinygltf::Scene gscene;

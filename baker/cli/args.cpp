@@ -61,6 +61,19 @@ Args parse_args(const Command& cmd, int argc, char** argv, int first) {
     return args;
 }
 
+uint32_t parse_uint(const std::string& name, const std::string& value, uint32_t lo, uint32_t hi) {
+    uint64_t v = 0;
+    bool ok = !value.empty() && value.size() <= 10;
+    for (char c : value) {
+        ok = ok && c >= '0' && c <= '9';
+        if (ok) v = v * 10 + uint64_t(c - '0');
+    }
+    if (!ok || v < lo || v > hi)
+        throw Error(Status::usage, "--" + name + " must be an integer in [" + std::to_string(lo) + ", " +
+                                       std::to_string(hi) + "], not '" + value + "'");
+    return uint32_t(v);
+}
+
 std::string command_help(const Command& cmd) {
     std::ostringstream out;
     out << "usage: lucent " << cmd.name << " " << cmd.synopsis << "\n\n" << cmd.description << "\n";

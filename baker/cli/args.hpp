@@ -2,6 +2,7 @@
 // per-command --help. Parse errors are Error(Status::usage).
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -38,6 +39,9 @@ struct Command {
 
 // Parses argv after the subcommand. "--help"/"-h" anywhere sets "help".
 Args parse_args(const Command& cmd, int argc, char** argv, int first);
+
+// The value of option `name` as an integer in [lo, hi], or Error(Status::usage).
+uint32_t parse_uint(const std::string& name, const std::string& value, uint32_t lo, uint32_t hi);
 
 // The --help text of a command.
 std::string command_help(const Command& cmd);

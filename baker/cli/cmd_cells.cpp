@@ -18,36 +18,20 @@
 namespace lucent::cli {
 namespace {
 
-uint32_t parse_resolution(const std::string& s) {
-    char* end = nullptr;
-    const unsigned long v = std::strtoul(s.c_str(), &end, 10);
-    if (s.empty() || *end != '\0' || v < 4 || v > max_resolution)
-        throw Error(Status::usage, "--resolution must be an integer in [4, " + std::to_string(max_resolution) + "], not '" + s + "'");
-    return uint32_t(v);
-}
-
-int parse_index(const std::string& s) {
-    char* end = nullptr;
-    const long v = std::strtol(s.c_str(), &end, 10);
-    if (s.empty() || *end != '\0' || v < 0 || v > 1000000000) throw Error(Status::usage, "expected a non-negative integer, not '" + s + "'");
-    return int(v);
-}
-
 int run_cells(const Args& args) {
     const Scene scene = load_scene(args.positional[0]);
     CellsJob job;
-    if (args.has("resolution")) job.resolution = parse_resolution(args.get("resolution"));
+    if (args.has("resolution")) job.resolution = parse_uint("resolution", args.get("resolution"), 4, max_resolution);
     job.materials = args.all("material");
     job.self_intersections = !args.has("no-self-intersections");
-    if (args.has("mesh")) job.mesh = parse_index(args.get("mesh"));
+    if (args.has("mesh")) job.mesh = int(parse_uint("mesh", args.get("mesh"), 0, 1u << 30));
     const std::string endpoints = args.get("endpoints", "surface");
     if (endpoints != "surface" && endpoints != "center" && endpoints != "centre")
         throw Error(Status::usage, "--endpoints must be surface or center, not '" + endpoints + "'");
     // 0: TBB's default (every core). The output does not depend on it.
     std::unique_ptr<tbb::global_control> threads;
     if (args.has("threads")) {
-        const int k = parse_index(args.get("threads"));
-        if (k < 1) throw Error(Status::usage, "--threads must be at least 1");
+        const uint32_t k = parse_uint("threads", args.get("threads"), 1, 4096);
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(k));
     }
     // Stage progress on stderr when it is a terminal (or with -v), quiet in pipelines.

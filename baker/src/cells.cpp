@@ -43,18 +43,6 @@ std::vector<uint32_t> triangle_components(const Solid& s, uint32_t& count) {
     return vertex_component;
 }
 
-// The voxel index j of the first centre at or past t along an axis, matching
-// voxelize()'s rule that a crossing at t <= x counts before centre x.
-uint32_t first_centre_at_or_after(const Grid& g, size_t axis, double t) {
-    const double h = g.voxel_size;
-    double f = std::ceil((t - g.origin[axis]) / h - 0.5);
-    int64_t j = int64_t(std::max(0.0, std::min(f, double(g.dims[axis]))));
-    auto x = [&](int64_t i) { return g.origin[axis] + (double(i) + 0.5) * h; };
-    while (j > 0 && x(j - 1) >= t) --j;
-    while (j < int64_t(g.dims[axis]) && x(j) < t) ++j;
-    return uint32_t(j);
-}
-
 // The area centroid of a convex polygon (its vertex average when it has no
 // area), clamped into the box: a point of the triangle inside the voxel.
 Vec3 polygon_point(const std::vector<Vec3>& poly, const Box3& box) {
@@ -113,7 +101,7 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
         for (uint32_t v = 0; v < nv; ++v)
             for (uint32_t u = 0; u < nu; ++u)
                 for (const Crossing& x : vox.crossings[size_t(axis)][vox.line_index(axis, u, v)]) {
-                    const uint32_t j = first_centre_at_or_after(g, size_t(axis), x.t);
+                    const uint32_t j = x.centre;
                     if (j > 0 && j < g.dims[size_t(axis)]) blocked[voxel_on_line(axis, u, v, j - 1)] |= uint8_t(1u << axis);
                 }
     }
@@ -162,9 +150,9 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                 const auto& line = vox.crossings[size_t(axis)][vox.line_index(axis, u, v)];
                 for (size_t a = 0; a < line.size();) {
                     // Crossings a..b-1 lie between centres j-1 and j.
-                    const uint32_t j = first_centre_at_or_after(g, size_t(axis), line[a].t);
+                    const uint32_t j = line[a].centre;
                     size_t b = a + 1;
-                    while (b < line.size() && first_centre_at_or_after(g, size_t(axis), line[b].t) == j) ++b;
+                    while (b < line.size() && line[b].centre == j) ++b;
                     for (size_t x = a; x < b; ++x) crossed[line[x].medium][line[x].triangle] = 1;
                     if (j > 0 && exterior[voxel_on_line(axis, u, v, j - 1)]) visible[line[a].medium][line[a].triangle] = 1;
                     if (j < g.dims[size_t(axis)] && exterior[voxel_on_line(axis, u, v, j)])

@@ -38,6 +38,10 @@ std::string material_label(const Scene& scene, int material) {
 }  // namespace
 
 CheckReport check_scene(const Scene& scene, const CheckSceneOptions& options) {
+    return check_scene(scene, build_solids(scene), options);
+}
+
+CheckReport check_scene(const Scene& scene, const std::vector<Solid>& solids, const CheckSceneOptions& options) {
     CheckReport report;
     report.scene = &scene;
     report.warnings = scene.warnings;
@@ -49,7 +53,7 @@ CheckReport check_scene(const Scene& scene, const CheckSceneOptions& options) {
     const bool has_materials = !scene.materials.empty();
     CheckOptions copts;
     copts.self_intersections = options.self_intersections;
-    for (const Solid& solid : build_solids(scene)) {
+    for (const Solid& solid : solids) {
         MediumReport m;
         m.name = solid.name;
         m.mesh = solid.mesh;

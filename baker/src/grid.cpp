@@ -149,13 +149,20 @@ Voxelization voxelize(const std::vector<const Solid*>& solids, const Grid& grid)
                     }
             }
         }
-        for (auto& line : lines)
+        const uint32_t n = grid.dims[size_t(axis)];
+        for (auto& line : lines) {
             std::sort(line.begin(), line.end(), [](const Crossing& p, const Crossing& q) {
                 return p.t != q.t ? p.t < q.t : p.medium != q.medium ? p.medium < q.medium : p.triangle < q.triangle;
             });
+            // Sorted, so one sweep over the centres assigns them all.
+            uint32_t j = 0;
+            for (Crossing& x : line) {
+                while (j < n && grid.origin[size_t(axis)] + (j + 0.5) * h < x.t) ++j;
+                x.centre = j;
+            }
+        }
     });
-    // Inside: the winding number along x, crossings at t <= centre counted
-    // before it (a centre on a face is taken as just past it).
+    // Inside: the winding number along x of the crossings before each centre.
     vox.inside.assign(solids.size(), std::vector<uint8_t>(grid.voxel_count(), 0));
     tbb::parallel_for(uint32_t(0), grid.dims[2], [&](uint32_t k) {
         std::vector<int> winding(solids.size());
@@ -164,8 +171,7 @@ Voxelization voxelize(const std::vector<const Solid*>& solids, const Grid& grid)
             std::fill(winding.begin(), winding.end(), 0);
             size_t next = 0;
             for (uint32_t i = 0; i < grid.dims[0]; ++i) {
-                const double x = grid.origin[0] + (i + 0.5) * h;
-                while (next < line.size() && line[next].t <= x) {
+                while (next < line.size() && line[next].centre <= i) {
                     winding[line[next].medium] += line[next].sign;
                     ++next;
                 }

@@ -15,7 +15,8 @@ CellsResult run_to_cells(const Scene& scene, const CellsJob& job) {
     CheckSceneOptions copts;
     copts.materials = job.materials;
     copts.self_intersections = job.self_intersections;
-    r.report = check_scene(scene, copts);
+    std::vector<Solid> all = build_solids(scene);
+    r.report = check_scene(scene, all, copts);
     if (!r.report.bakeable()) {
         std::string why;
         for (const std::string& reason : r.report.reasons) why += "\n  " + reason;
@@ -33,7 +34,6 @@ CellsResult run_to_cells(const Scene& scene, const CellsJob& job) {
     } else {
         r.mesh = *meshes.begin();
     }
-    std::vector<Solid> all = build_solids(scene);
     for (size_t i = 0; i < all.size(); ++i)
         if (r.report.media[i].baked && all[i].mesh == r.mesh) r.solids.push_back(std::move(all[i]));
     for (const Solid& s : r.solids) r.solid_ptrs.push_back(&s);

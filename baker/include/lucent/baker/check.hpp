@@ -44,6 +44,9 @@ struct CheckReport {
 
 // Throws Error(Status::usage) when a material named in options does not exist.
 CheckReport check_scene(const Scene& scene, const CheckSceneOptions& options = {});
+// The same over the scene's solids as build_solids(scene) made them (so a
+// caller that needs them too welds once); report.media follows their order.
+CheckReport check_scene(const Scene& scene, const std::vector<Solid>& solids, const CheckSceneOptions& options = {});
 
 // The report as pretty-printed JSON (stable key order) and as text for people.
 std::string check_report_json(const CheckReport& report);

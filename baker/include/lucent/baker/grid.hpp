@@ -64,6 +64,11 @@ struct Crossing {
     int8_t sign = 0;    // +1 entering the medium (going in +axis), -1 leaving
     uint16_t medium = 0;
     uint32_t triangle = 0;
+    // The first voxel centre along the line at or past t: the crossing lies
+    // between centres centre - 1 and centre, and counts before centre (a
+    // centre exactly on a face is taken as just past it). Every stage reads
+    // this rule from here rather than comparing t again.
+    uint32_t centre = 0;
 };
 
 // Everything the later stages read about the grid.

@@ -10,6 +10,7 @@ list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/Open
 # TBB first: OpenVDB's find module then reuses its targets.
 find_package(TBB CONFIG REQUIRED)
 find_package(OpenVDB REQUIRED)
+find_package(OpenEXR CONFIG REQUIRED)
 
 add_library(lucent_baker STATIC
   src/error.cpp
@@ -28,12 +29,15 @@ add_library(lucent_baker STATIC
   src/vdb.cpp
   src/pipeline.cpp
   src/chords_voxel.cpp
+  src/chords_exact.cpp
+  src/chords_reference.cpp
+  src/exr.cpp
   src/lut.cpp)
 add_library(lucent::baker ALIAS lucent_baker)
 target_include_directories(lucent_baker PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(lucent_baker
   PUBLIC lucent::runtime
-  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json OpenVDB::openvdb TBB::tbb)
+  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json OpenVDB::openvdb TBB::tbb OpenEXR::OpenEXR)
 target_compile_options(lucent_baker PRIVATE -Wall -Wextra)
 
 add_executable(lucent
@@ -44,6 +48,7 @@ add_executable(lucent
   cli/cmd_cells.cpp
   cli/cmd_bake.cpp
   cli/cmd_lut.cpp
+  cli/cmd_export.cpp
   cli/common.cpp)
 target_link_libraries(lucent PRIVATE lucent::baker nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_options(lucent PRIVATE -Wall -Wextra)

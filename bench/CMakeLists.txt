@@ -16,11 +16,17 @@ find_package(TBB CONFIG REQUIRED)
 add_executable(bench_lut bench_lut.cpp)
 target_link_libraries(bench_lut PRIVATE lucent::baker PkgConfig::ZSTD PkgConfig::DEFLATE TBB::tbb)
 target_compile_options(bench_lut PRIVATE -Wall -Wextra)
+# bench_chords: the exact engine against a plain Embree loop and the CGAL reference.
+find_package(embree 3 CONFIG REQUIRED)
+add_executable(bench_chords bench_chords.cpp)
+target_link_libraries(bench_chords PRIVATE lucent::baker embree TBB::tbb)
+target_compile_options(bench_chords PRIVATE -Wall -Wextra)
 add_custom_target(run-bench
   COMMAND bench_load "${PROJECT_SOURCE_DIR}/samples" 9
   COMMAND bench_cells "${PROJECT_SOURCE_DIR}/samples" "${PROJECT_BINARY_DIR}/cgal-data" 3
   COMMAND bench_lut "${PROJECT_SOURCE_DIR}/samples" 3
-  DEPENDS bench_load bench_cells bench_lut
+  COMMAND bench_chords "${PROJECT_SOURCE_DIR}/samples" 3
+  DEPENDS bench_load bench_cells bench_lut bench_chords
   WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
   USES_TERMINAL
   COMMENT "Running benchmarks")

@@ -103,7 +103,7 @@ std::vector<Table> voxel_tables(const std::string& path, const std::string& labe
     for (const lucent::Solid& s : r.solids) names.push_back(s.name);
     for (bool merge : {true, false}) {
         if (!merge && r.solids.size() < 2) continue;
-        lucent::VoxelChordsJob job;
+        lucent::ChordsJob job;
         job.merge_media = merge;
         const lucent::ChordTable t = lucent::voxel_chords(r.voxels, r.cells, job);
         for (uint32_t bits : {8u, 16u}) {

@@ -1,8 +1,8 @@
 #!/bin/sh
 # `make demo`: runs the pipeline stages that exist on a bundled sample:
-# load and check, the grid and its cells, then the thickness table by voxel
-# counting (the exact engine lands with issue #5) as a .tlut, validated and
-# inspected with the runtime's reader.
+# load and check, the grid and its cells, then the exact thickness table as a
+# .tlut with its bake report, validated and inspected with the runtime's
+# reader, and a small table exported as an OpenEXR image.
 set -eu
 build=${1:-build}
 lucent="$build/bin/lucent"
@@ -13,13 +13,17 @@ mkdir -p "$out"
 "$lucent" check samples/bottle.glb --json > "$out/bottle-check.json"
 "$lucent" cells samples/bottle.glb --resolution 56 --vdb "$out/bottle-cells.vdb"
 "$lucent" cells samples/bottle.glb --resolution 56 --json > "$out/bottle-cells.json"
-"$lucent" bake samples/bottle.glb -o "$out/bottle.tlut" --resolution 56 --thickness voxel
+"$lucent" bake samples/bottle.glb -o "$out/bottle.tlut" --resolution 56 -r "$out/bottle-report.json"
 "$lucent" validate "$out/bottle.tlut"
 "$lucent" inspect "$out/bottle.tlut"
+"$lucent" bake samples/bottle.glb -o "$out/bottle-24.tlut" --resolution 24
+"$lucent" export "$out/bottle-24.tlut" --lut-exr "$out/bottle-24.exr"
 echo
 echo "demo: output in $out/:"
 echo "  bottle.glb         the bottle sample, regenerated"
 echo "  bottle-check.json  what a bake sees in it (lucent check --json)"
 echo "  bottle-cells.json  its grid and exterior-visible cells at N = 56 (lucent cells --json)"
 echo "  bottle-cells.vdb   inside grids per medium and the cell-ID grid, for any OpenVDB viewer"
-echo "  bottle.tlut        its thickness table at N = 56, glass and liquid channels (format/SPEC.md)"
+echo "  bottle.tlut        its exact thickness table at N = 56, glass and liquid channels (format/SPEC.md)"
+echo "  bottle-report.json the bake's report: grid, cells, stage times and peak RSS, bytes, accuracy"
+echo "  bottle-24.exr      the table at N = 24 as an M x M float32 image in mesh units (lucent export)"

@@ -4,15 +4,17 @@
 # only when something is missing. Run as root, or as a user with sudo.
 set -eu
 
-# Build and library dependencies, then test-only tools (python3 runs the
-# .tlut conformance runner; zstd and libdeflate are the codec benchmark's baselines).
+# Build and library dependencies (OpenEXR for `lucent export`), then
+# test and benchmark tools: python3 runs the .tlut conformance runner; zstd
+# and libdeflate are the codec benchmark's baselines, Embree the chords
+# benchmark's.
 PACKAGES="
   cmake make g++ pkg-config ca-certificates
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libopenmesh-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev libstb-dev
-  libopenvdb-dev libboost-iostreams-dev libtbb-dev
+  libopenvdb-dev libboost-iostreams-dev libtbb-dev libopenexr-dev
   catch2 python3
-  libzstd-dev libdeflate-dev
+  libzstd-dev libdeflate-dev libembree-dev
 "
 # Node.js runs the glTF validator; any install that provides node and npm will do.
 command -v node >/dev/null 2>&1 || PACKAGES="$PACKAGES nodejs"

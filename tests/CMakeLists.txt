@@ -12,7 +12,9 @@ list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/Open
 # TBB first: OpenVDB's find module then reuses its targets.
 find_package(TBB CONFIG REQUIRED)
 find_package(OpenVDB REQUIRED)
-target_link_libraries(lucent_tests PRIVATE lucent::baker Catch2::Catch2 TinyGLTF::TinyGLTF draco::draco OpenVDB::openvdb TBB::tbb)
+find_package(OpenEXR CONFIG REQUIRED)
+target_link_libraries(lucent_tests PRIVATE lucent::baker Catch2::Catch2 TinyGLTF::TinyGLTF draco::draco OpenVDB::openvdb TBB::tbb
+                      OpenEXR::OpenEXR)
 target_compile_options(lucent_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(lucent_tests PRIVATE
   LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -269,6 +269,45 @@ TEST_CASE("lucent validate and inspect refuse bad tables with the spec's error n
     CHECK(run_cli("validate '" + samples + "bottle.glb'").exit_code == 5);  // baked glTF: issue 6
     const Run bad_bits = run_cli("bake '" + samples + "bottle.glb' -o x.tlut --bits 12");
     CHECK(bad_bits.exit_code == 1);
-    CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --thickness exact").exit_code == 5);
+    CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --thickness fuzzy").exit_code == 1);
     CHECK(run_cli("bake '" + samples + "bottle.glb'").exit_code == 1);
+}
+
+TEST_CASE("lucent bake -r writes a report, the same bytes for any thread count, and export writes the EXR", "[cli]") {
+    const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-bake-report";
+    const std::string a = work + "-1.tlut", b = work + "-2.tlut", report = work + ".json", exr = work + ".exr";
+    for (const std::string& f : {a, b, report, exr}) std::remove(f.c_str());
+    REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + a + "' --resolution 14 -j 1 -r '" + report + "'").exit_code == 0);
+    REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + b + "' --resolution 14 --threads 2").exit_code == 0);
+    auto slurp = [](const std::string& path) {
+        std::FILE* f = std::fopen(path.c_str(), "rb");
+        std::string s;
+        if (!f) return s;
+        char buf[65536];
+        size_t n;
+        while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
+        std::fclose(f);
+        return s;
+    };
+    const std::string bytes = slurp(a);
+    REQUIRE(!bytes.empty());
+    CHECK(bytes == slurp(b));
+    const nlohmann::json j = nlohmann::json::parse(slurp(report));
+    CHECK(j["thickness"] == "exact");
+    CHECK(j["cells"].get<int>() > 100);
+    CHECK(j["lut"]["file_bytes"].get<size_t>() == bytes.size());
+    std::vector<std::string> stages;
+    for (const auto& s : j["stages"]) stages.push_back(s["name"]);
+    CHECK(stages == std::vector<std::string>{"load", "check", "grid", "cells", "chords", "lut", "accuracy"});
+    CHECK(j["peak_rss_mib"].get<double>() > 1.0);
+    // Exact engine, 8 bits: the stored values are the reference's to within
+    // a half code step (plus the engines' 1e-6 agreement).
+    const auto& acc = j["accuracy"]["channels"][0];
+    CHECK(acc["chords"].get<int>() == 256);
+    CHECK(acc["max_abs_error"].get<double>() <= acc["half_code_step"].get<double>() * 1.0001 + 1e-6);
+    const Run ex = run_cli("export '" + a + "' --lut-exr '" + exr + "'");
+    CHECK(ex.exit_code == 0);
+    CHECK(slurp(exr).substr(0, 4) == std::string("\x76\x2f\x31\x01", 4));  // the OpenEXR magic
+    CHECK(run_cli("export '" + a + "'").exit_code == 1);
+    CHECK(run_cli("export '" + work + "-missing.tlut' --lut-exr '" + exr + "'").exit_code == 2);
 }

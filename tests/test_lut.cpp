@@ -313,7 +313,7 @@ TEST_CASE("voxel chords of the bottle: bounded by the chord, zero on the diagona
     CellsJob job;
     job.resolution = 20;
     const CellsResult r = run_to_cells(make_sample("bottle"), job);
-    VoxelChordsJob cj;
+    ChordsJob cj;
     const ChordTable t = voxel_chords(r.voxels, r.cells, cj);
     const uint32_t m = t.cell_count;
     REQUIRE(t.thickness.size() == 2);

@@ -51,6 +51,7 @@ extern const Command check_command;
 extern const Command sample_command;
 extern const Command cells_command;
 extern const Command bake_command;
+extern const Command export_command;
 extern const Command validate_command;
 extern const Command inspect_command;
 

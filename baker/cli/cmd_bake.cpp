@@ -7,23 +7,64 @@
 #include "lucent/baker/load.hpp"
 #include "lucent/baker/lut.hpp"
 #include "lucent/baker/pipeline.hpp"
+#include "lucent/baker/vec3.hpp"
 #include "lucent/lut.hpp"  // lut_max_code_error
+#include "lucent/version.hpp"
 
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <random>
 #include <string>
 
 namespace lucent::cli {
 namespace {
+
+// The stored table against the CGAL reference engine on a fixed sample of
+// chords: what the bake's choices (engine, resolution, bits) cost in
+// accuracy, in mesh units, as the report states it.
+nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints, bool merged, const LutContent& lut,
+                                       double tolerance) {
+    const ReferenceChordTracer reference(r.solid_ptrs, tolerance);
+    const auto& cells = r.cells.cells;
+    const size_t m = cells.size(), channels = lut.channels.size();
+    std::mt19937_64 rng(20261214);
+    const size_t samples = m < 2 ? 0 : 256;
+    std::vector<double> want(std::max<size_t>(r.solids.size(), 1));
+    std::vector<double> sum(channels, 0.0), worst(channels, 0.0);
+    for (size_t k = 0; k < samples; ++k) {
+        const uint32_t i = uint32_t(rng() % m), j = uint32_t(rng() % m);
+        reference.thickness(cells[i].endpoint(endpoints), cells[j].endpoint(endpoints), merged, want.data());
+        const uint64_t index = packed_index(i, j);
+        for (size_t c = 0; c < channels; ++c) {
+            const LutChannel& ch = lut.channels[c];
+            const double code = lut.bits == 8 ? ch.codes8[index] : ch.codes16[index];
+            const double e = std::fabs(code * ch.scale - want[c]);
+            sum[c] += e;
+            worst[c] = std::max(worst[c], e);
+        }
+    }
+    nlohmann::ordered_json out = nlohmann::ordered_json::array();
+    for (size_t c = 0; c < channels; ++c)
+        out.push_back({{"channel", lut.channels[c].name},
+                       {"chords", samples},
+                       {"mean_abs_error", samples ? sum[c] / double(samples) : 0.0},
+                       {"max_abs_error", worst[c]},
+                       {"half_code_step", 0.5 * lut.channels[c].scale}});
+    return out;
+}
 
 int run_bake(const Args& args) {
     if (!args.has("output")) throw Error(Status::usage, "missing -o OUT.tlut");
     const std::string out = args.get("output");
     if (out.size() < 5 || out.compare(out.size() - 5, 5, ".tlut") != 0)
         throw Error(Status::unsupported, "'" + out + "': the bake writes .tlut files for now (glTF output lands with issue 6)");
-    const std::string thickness = args.get("thickness", "voxel");
-    if (thickness == "exact")
-        throw Error(Status::unsupported, "--thickness exact lands with the exact chords engine (issue 5); use --thickness voxel");
-    if (thickness != "voxel") throw Error(Status::usage, "--thickness must be voxel or exact, not '" + thickness + "'");
+    const std::string thickness = args.get("thickness", "exact");
+    if (thickness != "voxel" && thickness != "exact")
+        throw Error(Status::usage, "--thickness must be exact or voxel, not '" + thickness + "'");
     const uint32_t bits = args.has("bits") ? parse_uint("bits", args.get("bits"), 8, 16) : 8;
     if (bits != 8 && bits != 16) throw Error(Status::usage, "--bits must be 8 or 16");
     const std::string media = args.get("media", "separate");
@@ -33,8 +74,9 @@ int run_bake(const Args& args) {
     const uint32_t near = args.has("near-lossless") ? parse_uint("near-lossless", args.get("near-lossless"), 0, lut_max_code_error) : 0;
     if (near > 0 && codec_arg == "raw") throw Error(Status::usage, "--near-lossless needs --codec prans");
 
+    const std::string report_path = args.get("report", "");
     CellsJob job = cells_job_from(args);
-    VoxelChordsJob chords_job;
+    ChordsJob chords_job;
     chords_job.endpoints = endpoints_from(args);
     chords_job.merge_media = media == "merged";
     const auto threads = thread_limit_from(args);
@@ -42,6 +84,7 @@ int run_bake(const Args& args) {
     job.on_stage = [&](const char* name) {
         if (std::string(name) != "done") timer.stage(name);
     };
+    timer.stage("load");
     const Scene scene = load_scene(args.positional[0]);
     const CellsResult r = run_to_cells(scene, job);
     // The format's limits, before the chords: lut_cells() throws past them.
@@ -51,8 +94,10 @@ int run_bake(const Args& args) {
     {
         ProgressBar bar("chords");
         chords_job.on_progress = [&](double f) { bar.update(f); };
-        table = voxel_chords(r.voxels, r.cells, chords_job);
+        table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, chords_job)
+                                     : voxel_chords(r.voxels, r.cells, chords_job);
     }
+    const double tolerance = chord_surface_tolerance(r.cells.grid);
     timer.stage("lut");
     std::vector<std::string> names;
     if (chords_job.merge_media) {
@@ -64,8 +109,58 @@ int run_bake(const Args& args) {
     table = ChordTable{};  // the float table is no longer needed
     const std::vector<uint8_t> bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near);
     write_file_bytes(out, bytes);
+    nlohmann::ordered_json accuracy;
+    if (!report_path.empty()) {
+        timer.stage("accuracy");
+        accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut, tolerance);
+    }
     timer.stage("done");
     const uint64_t values = packed_count(uint32_t(lut.cells.size())) * lut.channels.size();
+    if (!report_path.empty()) {
+        nlohmann::ordered_json j;
+        j["lucent"] = LUCENT_VERSION_STRING;
+        j["input"] = args.positional[0];
+        j["output"] = out;
+        j["mesh"] = r.mesh;
+        nlohmann::ordered_json media_list = nlohmann::ordered_json::array();
+        for (const Solid& sld : r.solids) media_list.push_back({{"name", sld.name}, {"triangles", sld.triangles.size()}});
+        j["media"] = media_list;
+        const Grid& g = r.cells.grid;
+        j["grid"] = {{"resolution", job.resolution},
+                     {"dims", {g.dims[0], g.dims[1], g.dims[2]}},
+                     {"origin", {g.origin[0], g.origin[1], g.origin[2]}},
+                     {"voxel_size", g.voxel_size}};
+        j["cells"] = lut.cells.size();
+        j["thickness"] = thickness;
+        j["endpoints"] = chords_job.endpoints == Endpoints::surface ? "surface" : "center";
+        j["media_mode"] = media;
+        j["bits"] = bits;
+        j["codec"] = codec_arg;
+        j["near_lossless"] = near;
+        nlohmann::ordered_json channels = nlohmann::ordered_json::array();
+        for (const LutChannel& ch : lut.channels) channels.push_back({{"name", ch.name}, {"scale", ch.scale}});
+        j["channels"] = channels;
+        j["lut"] = {{"values", values},
+                    {"raw_bytes", values * (bits / 8)},
+                    {"file_bytes", bytes.size()},
+                    {"bits_per_value", 8.0 * double(bytes.size()) / double(values)}};
+        nlohmann::ordered_json stages = nlohmann::ordered_json::array();
+        double total = 0.0;
+        for (const StageTimer::Record& rec : timer.records()) {
+            stages.push_back({{"name", rec.name}, {"seconds", rec.seconds}, {"peak_rss_mib", rec.peak_rss_mib}});
+            total += rec.seconds;
+        }
+        j["stages"] = stages;
+        j["seconds"] = total;
+        j["peak_rss_mib"] = peak_rss_mib();
+        j["threads"] = args.has("threads") ? args.get("threads") : "all";
+        j["accuracy"] = {{"reference", "CGAL reference engine (ReferenceChordTracer), closed-solid thickness"},
+                         {"channels", accuracy}};
+        std::vector<uint8_t> text;
+        const std::string dump = j.dump(2) + "\n";
+        text.assign(dump.begin(), dump.end());
+        write_file_bytes(report_path, text);
+    }
     std::printf("%s: %zu cells, %zu channel(s), %u bits, %llu bytes (%.3f bits per value)\n", out.c_str(),
                 lut.cells.size(), lut.channels.size(), bits, static_cast<unsigned long long>(bytes.size()),
                 8.0 * double(bytes.size()) / double(values));
@@ -77,17 +172,21 @@ int run_bake(const Args& args) {
 const Command bake_command = {
     "bake",
     "bake the thickness table of every cell pair into a .tlut",
-    "IN -o OUT.tlut [--resolution N] [--bits 8|16] [--endpoints surface|center] [--thickness voxel]",
+    "IN -o OUT.tlut [--resolution N] [--bits 8|16] [--endpoints surface|center] [--thickness exact|voxel]\n"
+    "       [--threads K] [-r REPORT.json]",
     "Runs check, grid and cells as 'lucent cells' does, then the thickness of\n"
     "the chord between every pair of cells, per medium, and writes the table\n"
-    "as format/SPEC.md describes. This release has the voxel engine (the\n"
-    "paper's voxel counting); the exact engine and glTF output follow.",
+    "as format/SPEC.md describes. The exact engine (default) intersects each\n"
+    "chord with the triangles; the voxel engine counts inside voxels along it\n"
+    "(the paper's method). The output is the same for any thread count.\n"
+    "glTF output follows with issue 6.",
     {
         {"output", 'o', "OUT.tlut", "the table to write (replaced only once complete)"},
         {"resolution", 0, "N", "voxels along the longest axis (default 64, 4..512)"},
         {"bits", 0, "B", "code bits: 8 (default) or 16"},
         {"endpoints", 0, "MODE", "chord endpoints: surface (default) or center (the paper's)"},
-        {"thickness", 0, "MODE", "voxel (voxel counting along the chord); exact: issue 5"},
+        {"thickness", 0, "MODE", "exact (default: against the triangles) or voxel (the paper's voxel counting)"},
+        {"report", 'r', "REPORT.json", "write a report: grid, cells, stage times and peak RSS, LUT bytes, accuracy"},
         {"media", 0, "MODE", "separate (one channel per medium, default) or merged (one channel)"},
         {"codec", 0, "NAME", "prans (default, lossless) or raw"},
         {"near-lossless", 0, "E", "prans within E codes of the quantized table (0..15, default 0: lossless)"},

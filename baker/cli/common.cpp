@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <sys/resource.h>
 #include <unistd.h>
 
 namespace lucent::cli {
@@ -35,11 +36,19 @@ std::unique_ptr<tbb::global_control> thread_limit_from(const Args& args) {
 StageTimer::StageTimer(const Args& args)
     : verbose_(args.has("verbose") || ::isatty(2)), last_(std::chrono::steady_clock::now()) {}
 
+double peak_rss_mib() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_maxrss) / 1024.0;  // Linux reports KiB
+}
+
 void StageTimer::stage(const char* name) {
-    if (!verbose_) return;
     const auto now = std::chrono::steady_clock::now();
-    if (!current_.empty())
-        std::fprintf(stderr, "lucent: %s: %.2f s\n", current_.c_str(), std::chrono::duration<double>(now - last_).count());
+    if (!current_.empty()) {
+        const double seconds = std::chrono::duration<double>(now - last_).count();
+        records_.push_back(Record{current_, seconds, peak_rss_mib()});
+        if (verbose_) std::fprintf(stderr, "lucent: %s: %.2f s\n", current_.c_str(), seconds);
+    }
     current_ = std::strcmp(name, "done") == 0 ? "" : name;
     last_ = now;
 }

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace lucent::cli {
 
@@ -24,19 +25,30 @@ Endpoints endpoints_from(const Args& args);
 // --threads K: limits TBB while the returned object lives (null: all cores).
 std::unique_ptr<tbb::global_control> thread_limit_from(const Args& args);
 
-// Stage times on stderr when it is a terminal or with -v; quiet in pipes.
+// Stage times, kept for reports and printed on stderr when it is a
+// terminal or with -v (quiet in pipes).
 class StageTimer {
 public:
+    struct Record {
+        std::string name;
+        double seconds = 0.0;
+        double peak_rss_mib = 0.0;  // this process's peak so far, at the stage's end
+    };
     explicit StageTimer(const Args& args);
     bool verbose() const { return verbose_; }
     // Marks the start of stage `name` ("done" ends the last one).
     void stage(const char* name);
+    const std::vector<Record>& records() const { return records_; }
 
 private:
     bool verbose_ = false;
     std::chrono::steady_clock::time_point last_;
     std::string current_;
+    std::vector<Record> records_;
 };
+
+// This process's peak resident set size so far, MiB.
+double peak_rss_mib();
 
 // A progress bar on stderr, drawn only when stderr is a terminal.
 class ProgressBar {

@@ -73,7 +73,7 @@ double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_
     return sum;
 }
 
-ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const VoxelChordsJob& job, uint64_t max_bytes) {
+ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const ChordsJob& job, uint64_t max_bytes) {
     if (vox.media > 8) throw Error(Status::unsupported, "the voxel engine takes at most 8 media");
     const uint32_t m = uint32_t(cells.cells.size());
     const size_t channels = job.merge_media ? 1 : vox.media;

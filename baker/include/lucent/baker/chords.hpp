@@ -5,14 +5,19 @@
 // that medium. The table is symmetric, so only i <= j is computed, in the
 // packed order of the runtime (lucent/packed.hpp): entry k = j(j+1)/2 + i.
 //
-// This file holds the voxel engine (the paper's method, `--thickness voxel`):
-// the chord is walked through the grid with a 3D DDA (Amanatides & Woo) and
-// the length of each piece inside a voxel whose centre is inside the medium
-// is summed. Its error is of the order of a voxel wherever the chord runs
-// near a surface; the exact engine (segment against the triangles) is the
-// default of `lucent bake` and lands with issue 5.
+// Two engines fill the table:
 //
-// The result is deterministic and independent of the thread count: each
+// - exact (`--thickness exact`, the default): the chord's line is intersected
+//   with the triangles (ChordTracer), the crossings are sorted, and the
+//   winding number of each medium along the line says which pieces are
+//   inside. What counts as inside is the closed solid: a chord that runs
+//   along a face (two cells on one flat side) is inside along that face.
+// - voxel (`--thickness voxel`, the paper's method): the chord is walked
+//   through the grid with a 3D DDA (Amanatides & Woo) and the length of each
+//   piece inside a voxel whose centre is inside the medium is summed. Its
+//   error is of the order of a voxel wherever the chord runs near a surface.
+//
+// Both results are deterministic and independent of the thread count: each
 // entry is computed by one thread from its two endpoints alone.
 #pragma once
 
@@ -21,6 +26,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 namespace lucent {
@@ -31,7 +37,8 @@ struct ChordTable {
     std::vector<std::vector<float>> thickness;
 };
 
-struct VoxelChordsJob {
+// What both engines are told.
+struct ChordsJob {
     Endpoints endpoints = Endpoints::surface;
     // true: one channel, material wherever any medium is (the paper's single
     // medium); false: one channel per medium of the voxelization.
@@ -44,7 +51,7 @@ struct VoxelChordsJob {
 // Thickness of every chord by voxel counting. Memory: 4 bytes per entry and
 // channel, M(M+1)/2 entries; throws Error(Status::usage) when that exceeds
 // max_bytes.
-ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const VoxelChordsJob& job,
+ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const ChordsJob& job,
                         uint64_t max_bytes = uint64_t(8) << 30);
 
 // Length of the segment [p, q] inside the voxels whose bit in `mask` is set
@@ -52,5 +59,84 @@ ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const Voxel
 // building block of voxel_chords, exposed for tests.
 double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_bits, uint8_t mask,
                             const Vec3& p, const Vec3& q);
+
+// The exact engine's queries: the solids (all of one mesh, one medium each)
+// prepared once, then the thickness of any segment, from any thread.
+//
+// Method. Coordinates are snapped to an integer lattice of 2^30 steps over
+// the grid's extent (a step is about 1e-9 of it), so every predicate below is
+// exact in 64- and 128-bit integers. The line through p and q is tested
+// against each candidate triangle (from a bounding volume hierarchy) by the
+// signs of its Pluecker products with the three edges; a zero sign (the line
+// through an edge or a vertex) is decided by a symbolic shift of the whole
+// line by (e, e^2, e^3), e -> 0, the same for every triangle, so a crossing
+// at a shared edge or vertex is counted by exactly one triangle and a
+// tangent touch by none or two of opposite sign. The crossings are sorted
+// along the chord; the chord is inside where the medium's winding number is
+// not zero. The shift also moves the chord's start off every plane, so the
+// winding number at the start is well defined even for a start on the
+// surface: it is computed once per origin (one ray to outside the mesh),
+// and each chord is then traced from its start to its end only.
+//
+// The shifted line misses what it only touches, so pieces of the chord that
+// lie in a face are added back: for every triangle whose plane holds both
+// endpoints (within surface_tolerance(), four lattice steps, which absorbs
+// the rounding of points computed on a face), the part of the chord over
+// the triangle counts as inside. The thickness is then the length of the
+// chord inside the closed solid.
+class ChordTracer {
+public:
+    ChordTracer(const std::vector<const Solid*>& solids, const Grid& grid);
+    ~ChordTracer();
+    ChordTracer(const ChordTracer&) = delete;
+    ChordTracer& operator=(const ChordTracer&) = delete;
+
+    size_t media() const;
+    // Writes the thickness of [p, q] in mesh units: out[m] for each medium
+    // m < media(), or, when merged, the length inside any medium to out[0].
+    // p and q must lie in the grid's box. Thread-safe.
+    void thickness(const Vec3& p, const Vec3& q, bool merged, double* out) const;
+    // The chords from one origin to each of targets[0, count): their
+    // thickness to out[k * outputs + m], outputs = merged ? 1 : media().
+    // Faster per chord than thickness(): the chords share the winding
+    // number at the origin and are traversed four at a time.
+    void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out) const;
+    // The distance within which a chord counts as lying in a face's plane.
+    double surface_tolerance() const;
+    size_t triangle_count() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// ChordTracer::surface_tolerance() of a tracer on this grid.
+double chord_surface_tolerance(const Grid& grid);
+
+// Thickness of every chord by the exact engine; memory and errors as for
+// voxel_chords.
+ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& cells, const ChordsJob& job,
+                        uint64_t max_bytes = uint64_t(8) << 30);
+
+// The reference engine, built on CGAL, for tests and the benchmark only: an
+// AABB tree gives every intersection of the segment with the triangles; the
+// pieces between consecutive intersections are classified by CGAL's
+// Side_of_triangle_mesh at their midpoints (inside or on the boundary
+// counts); pieces lying in a face within `surface_tolerance` of both
+// endpoints count as inside, as in ChordTracer. Slow (tens of microseconds
+// a chord) and independent of ChordTracer's predicates and traversal.
+class ReferenceChordTracer {
+public:
+    ReferenceChordTracer(const std::vector<const Solid*>& solids, double surface_tolerance);
+    ~ReferenceChordTracer();
+    ReferenceChordTracer(const ReferenceChordTracer&) = delete;
+    ReferenceChordTracer& operator=(const ReferenceChordTracer&) = delete;
+    // As ChordTracer::thickness. Not thread-safe (CGAL's trees are shared).
+    void thickness(const Vec3& p, const Vec3& q, bool merged, double* out) const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace lucent

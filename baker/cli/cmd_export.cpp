@@ -1,0 +1,48 @@
+// lucent export: a baked table written in other formats, for inspection.
+#include "args.hpp"
+
+#include "lucent/baker/error.hpp"
+#include "lucent/baker/exr.hpp"
+#include "lucent/baker/lut.hpp"
+#include "lucent/lut.hpp"
+
+#include <cstdio>
+#include <string>
+
+namespace lucent::cli {
+namespace {
+
+int run_export(const Args& args) {
+    const std::string in = args.positional[0];
+    if (!args.has("lut-exr")) throw Error(Status::usage, "nothing to export: give --lut-exr OUT.exr");
+    const std::string ext = in.size() >= 5 ? in.substr(in.size() - 5) : "";
+    if (ext == ".gltf" || (in.size() >= 4 && in.substr(in.size() - 4) == ".glb"))
+        throw Error(Status::unsupported, "'" + in + "': reading baked glTF lands with issue 6; export the .tlut");
+    const std::vector<uint8_t> bytes = read_file_bytes(in);
+    Lut lut;
+    const LutResult result = lut_load(bytes.data(), bytes.size(), lut);
+    if (result != LutResult::ok)
+        throw Error(Status::invalid_input, "'" + in + "' is not a valid table: " + lut_result_name(result));
+    const std::string out = args.get("lut-exr");
+    write_lut_exr(lut, out);
+    std::printf("%s: %u x %u float32, %u channel(s), mesh units\n", out.c_str(), lut.cell_count(), lut.cell_count(),
+                lut.channel_count());
+    return 0;
+}
+
+}  // namespace
+
+const Command export_command = {
+    "export",
+    "write a baked table as an OpenEXR image (the full symmetric M x M table)",
+    "FILE.tlut --lut-exr OUT.exr",
+    "Pixel (x, y) of each channel is the thickness of the chord between\n"
+    "cells x and y in mesh units (float32), one channel per medium, named\n"
+    "after it. The image has M^2 pixels per channel: 4 M^2 bytes before\n"
+    "compression (M = 7186: 206 MB per channel).",
+    {
+        {"lut-exr", 0, "OUT.exr", "the image to write (replaced only once complete)"},
+    },
+    1, 1, run_export};
+
+}  // namespace lucent::cli

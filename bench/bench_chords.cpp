@@ -1,0 +1,249 @@
+// Chords: pairs per second of lucent's exact engine against two baselines
+// measured on the same chords in the same run, on one thread:
+//   reference  lucent's CGAL reference engine (ReferenceChordTracer: an AABB
+//              tree's all_intersections plus Side_of_triangle_mesh);
+//   embree     a plain Embree 3 loop: rtcIntersect1 per chord with an
+//              intersection filter that records every hit and rejects it,
+//              then the hits sorted and swept by their facing. Not exact (an
+//              edge hit can come back twice or not at all); it is the speed
+//              of the obvious fast loop.
+// The chords are whole columns of the table (every 16th column: all chords
+// (i, j), i < j, from cell j), so each engine gets the fans a bake has. The
+// reference runs on the first 3000 of them (it is slow).
+// Then the bake of each sample end to end (cells, exact chords on all
+// threads, LUT encode) with its peak RSS, and the goal: the bottle at 56 in
+// under 3 s.
+//
+// Usage: bench_chords [samples-dir] [runs]
+#include "lucent/baker/chords.hpp"
+#include "lucent/baker/load.hpp"
+#include "lucent/baker/lut.hpp"
+#include "lucent/baker/pipeline.hpp"
+#include "lucent/baker/vec3.hpp"
+#include "lucent/packed.hpp"
+
+#include "bench_util.hpp"
+
+#include <embree3/rtcore.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using lucent::bench::median;
+using lucent::bench::peak_rss_mib;
+using lucent::Vec3;
+
+struct Hit {
+    float t;
+    int sign;  // +1 leaving (facing along the ray), -1 entering
+    unsigned medium;
+};
+
+struct HitContext {
+    RTCIntersectContext context;  // first: Embree passes a pointer to it
+    std::vector<Hit>* hits;
+    const Vec3* dir;
+};
+
+void record_hit(const RTCFilterFunctionNArguments* args) {
+    const HitContext* ctx = reinterpret_cast<const HitContext*>(args->context);
+    const float t = RTCRayN_tfar(args->ray, args->N, 0);
+    const float nx = RTCHitN_Ng_x(args->hit, args->N, 0), ny = RTCHitN_Ng_y(args->hit, args->N, 0),
+                nz = RTCHitN_Ng_z(args->hit, args->N, 0);
+    const double facing = nx * (*ctx->dir)[0] + ny * (*ctx->dir)[1] + nz * (*ctx->dir)[2];
+    ctx->hits->push_back(Hit{t, facing > 0 ? 1 : -1, RTCHitN_geomID(args->hit, args->N, 0)});
+    args->valid[0] = 0;  // reject: keep looking for the next hit
+}
+
+// Embree's scene: one geometry per medium.
+struct EmbreeScene {
+    RTCDevice device = nullptr;
+    RTCScene scene = nullptr;
+    size_t media = 0;
+    explicit EmbreeScene(const std::vector<const lucent::Solid*>& solids) {
+        device = rtcNewDevice("threads=1");
+        scene = rtcNewScene(device);
+        media = solids.size();
+        for (const lucent::Solid* s : solids) {
+            RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+            float* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                                   3 * sizeof(float), s->points.size()));
+            for (size_t k = 0; k < s->points.size(); ++k)
+                for (size_t a = 0; a < 3; ++a) v[3 * k + a] = float(s->points[k][a]);
+            unsigned* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+                g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), s->triangles.size()));
+            for (size_t k = 0; k < s->triangles.size(); ++k)
+                for (size_t a = 0; a < 3; ++a) idx[3 * k + a] = s->triangles[k][a];
+            rtcSetGeometryIntersectFilterFunction(g, record_hit);
+            rtcCommitGeometry(g);
+            rtcAttachGeometry(scene, g);
+            rtcReleaseGeometry(g);
+        }
+        rtcCommitScene(scene);
+    }
+    ~EmbreeScene() {
+        rtcReleaseScene(scene);
+        rtcReleaseDevice(device);
+    }
+    // All hits of the segment p -> p + d (t in [0, 1]).
+    void hits(const Vec3& p, const Vec3& d, std::vector<Hit>& out) const {
+        out.clear();
+        HitContext ctx;
+        rtcInitIntersectContext(&ctx.context);
+        ctx.hits = &out;
+        ctx.dir = &d;
+        RTCRayHit rh{};
+        rh.ray.org_x = float(p[0]);
+        rh.ray.org_y = float(p[1]);
+        rh.ray.org_z = float(p[2]);
+        rh.ray.dir_x = float(d[0]);
+        rh.ray.dir_y = float(d[1]);
+        rh.ray.dir_z = float(d[2]);
+        rh.ray.tnear = 0.0f;
+        rh.ray.tfar = 1.0f;
+        rh.ray.mask = ~0u;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(scene, &ctx.context, &rh);
+    }
+    // The loop a bake would run: per fan, the winding at the origin from one
+    // ray up and out, then each chord's hits sorted and swept.
+    void fan(const Vec3& o, const Vec3* targets, size_t count, double top, double* out, std::vector<Hit>& h) const {
+        std::vector<int> start(media, 0), w(media, 0);
+        hits(o, {0.0, 0.0, top - o[2]}, h);
+        for (const Hit& x : h) start[x.medium] -= -x.sign;
+        for (size_t k = 0; k < count; ++k) {
+            const Vec3 d = lucent::sub(targets[k], o);
+            hits(o, d, h);
+            std::sort(h.begin(), h.end(), [](const Hit& a, const Hit& b) { return a.t < b.t; });
+            w = start;
+            double prev = 0.0;
+            const double len = lucent::length(d);
+            for (size_t m = 0; m < media; ++m) out[k * media + m] = 0.0;
+            for (const Hit& x : h) {
+                for (size_t m = 0; m < media; ++m)
+                    if (w[m] != 0) out[k * media + m] += (x.t - prev) * len;
+                w[x.medium] -= x.sign;
+                prev = x.t;
+            }
+            for (size_t m = 0; m < media; ++m)
+                if (w[m] != 0) out[k * media + m] += (1.0 - prev) * len;
+        }
+    }
+};
+
+struct Scene {
+    const char* name;
+    uint32_t resolution;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const std::string dir = argc > 1 ? argv[1] : "samples";
+    const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 3;
+    const Scene scenes[] = {{"cube-cavity", 25}, {"torus", 60}, {"bottle", 56}};
+    std::printf("bench_chords: one thread unless stated; median of %d runs; chords = every 16th column of the table\n", runs);
+    std::printf("%-12s %4s %6s %9s | %9s %9s %9s | %7s %7s\n", "scene", "N", "M", "chords", "lucent/s", "embree/s",
+                "cgal/s", "x embree", "x cgal");
+    struct Bake {
+        double seconds, rss;
+    };
+    std::vector<std::string> bake_lines;
+    for (const Scene& sc : scenes) {
+        const lucent::Scene scene = lucent::load_scene(dir + "/" + sc.name + ".glb");
+        lucent::CellsJob job;
+        job.resolution = sc.resolution;
+        const lucent::CellsResult r = lucent::run_to_cells(scene, job);
+        const auto& cells = r.cells.cells;
+        const uint32_t m = uint32_t(cells.size());
+        std::vector<Vec3> points(m);
+        for (uint32_t i = 0; i < m; ++i) points[i] = cells[i].point;
+        const size_t media = r.solids.size();
+        std::vector<uint32_t> columns;
+        uint64_t chords = 0;
+        for (uint32_t j = 1; j < m; j += 16) {
+            columns.push_back(j);
+            chords += j;
+        }
+        const lucent::ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+        const EmbreeScene embree(r.solid_ptrs);
+        const double top = r.cells.grid.origin[2] + r.cells.grid.dims[2] * r.cells.grid.voxel_size;
+        std::vector<double> out(size_t(m) * media);
+        std::vector<double> t_fast, t_embree;
+        {
+            tbb::task_arena one(1);
+            for (int run = 0; run < runs; ++run) {
+                one.execute([&] {
+                    auto t0 = Clock::now();
+                    for (uint32_t j : columns) tracer.fan(points[j], points.data(), j, false, out.data());
+                    t_fast.push_back(seconds_since(t0));
+                });
+                std::vector<Hit> h;
+                auto t0 = Clock::now();
+                for (uint32_t j : columns) embree.fan(points[j], points.data(), j, top, out.data(), h);
+                t_embree.push_back(seconds_since(t0));
+            }
+        }
+        // The reference: 3000 chords of the first columns.
+        const lucent::ReferenceChordTracer reference(r.solid_ptrs, tracer.surface_tolerance());
+        size_t ref_chords = 0;
+        auto t0 = Clock::now();
+        std::vector<double> one(media);
+        for (uint32_t j : columns) {
+            for (uint32_t i = 0; i < j && ref_chords < 3000; ++i, ++ref_chords)
+                reference.thickness(points[j], points[i], false, one.data());
+            if (ref_chords >= 3000) break;
+        }
+        const double t_ref = seconds_since(t0);
+        const double fast = double(chords) / median(t_fast), emb = double(chords) / median(t_embree),
+                     cg = double(ref_chords) / t_ref;
+        std::printf("%-12s %4u %6u %9llu | %9.3g %9.3g %9.3g | %7.2f %7.1f\n", sc.name, sc.resolution, m,
+                    static_cast<unsigned long long>(chords), fast, emb, cg, fast / emb, fast / cg);
+        std::fflush(stdout);
+
+        // The bake end to end, all threads.
+        std::vector<double> t_bake, t_chords;
+        for (int run = 0; run < runs; ++run) {
+            auto b0 = Clock::now();
+            const lucent::CellsResult rb = lucent::run_to_cells(scene, job);
+            auto c0 = Clock::now();
+            lucent::ChordsJob cj;
+            lucent::ChordTable table = lucent::exact_chords(rb.solid_ptrs, rb.cells, cj);
+            t_chords.push_back(seconds_since(c0));
+            std::vector<std::string> names;
+            for (const lucent::Solid& s : rb.solids) names.push_back(s.name);
+            const lucent::LutContent lut = lucent::make_lut(rb.cells, lucent::Endpoints::surface, table, 8, names);
+            table = lucent::ChordTable{};
+            const std::vector<uint8_t> bytes = lucent::encode_lut(lut);
+            t_bake.push_back(seconds_since(b0));
+            if (run == 0) {
+                char line[256];
+                std::snprintf(line, sizeof line, "%-12s N=%u M=%u: %llu pairs x %zu media, %zu bytes", sc.name,
+                              sc.resolution, m, static_cast<unsigned long long>(lucent::packed_count(m)), media,
+                              bytes.size());
+                bake_lines.push_back(line);
+            }
+        }
+        char line[256];
+        std::snprintf(line, sizeof line, "; chords %.2f s (%.3g pairs/s), bake %.2f s, peak RSS %.0f MiB so far",
+                      median(t_chords), double(lucent::packed_count(m)) / median(t_chords), median(t_bake),
+                      peak_rss_mib());
+        bake_lines.back() += line;
+        if (std::string(sc.name) == "bottle")
+            bake_lines.back() += median(t_bake) < 3.0 ? "  [goal < 3 s: met]" : "  [goal < 3 s: NOT met]";
+    }
+    std::printf("\nbakes end to end (%u threads):\n", unsigned(tbb::this_task_arena::max_concurrency()));
+    for (const std::string& l : bake_lines) std::printf("  %s\n", l.c_str());
+    std::printf("goals: x embree >= 1.5, x cgal >= 40\n");
+    return 0;
+}

@@ -1,0 +1,488 @@
+// Chords: the exact engine against analytic thickness, against the CGAL
+// reference engine, and its table's properties (bounds, symmetry, threads).
+#include <catch2/catch.hpp>
+
+#include "lucent/baker/chords.hpp"
+#include "lucent/baker/exr.hpp"
+#include "lucent/baker/lut.hpp"
+#include "lucent/baker/pipeline.hpp"
+#include "lucent/baker/samples.hpp"
+#include "lucent/baker/vec3.hpp"
+#include "lucent/packed.hpp"
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <string>
+
+using namespace lucent;
+
+namespace {
+
+CellsResult cells_of(const Scene& scene, uint32_t n) {
+    CellsJob job;
+    job.resolution = n;
+    return run_to_cells(scene, job);
+}
+
+void add_box(Primitive& p, const Vec3& lo, const Vec3& hi, bool inward) {
+    const uint32_t b = uint32_t(p.positions.size());
+    for (int c = 0; c < 8; ++c) p.positions.push_back({c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]});
+    const uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                               {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    for (const auto& t : f) {
+        p.indices.push_back(b + t[0]);
+        p.indices.push_back(b + (inward ? t[2] : t[1]));
+        p.indices.push_back(b + (inward ? t[1] : t[2]));
+    }
+}
+
+Scene scene_with(std::vector<Primitive> prims) {
+    Scene s;
+    Mesh mesh;
+    mesh.name = "test";
+    for (size_t k = 0; k < prims.size(); ++k) {
+        Material m;
+        m.name = "m" + std::to_string(k);
+        m.has_volume = true;
+        s.materials.push_back(m);
+        prims[k].material = int(k);
+        prims[k].source_index = int(k);
+        mesh.primitives.push_back(std::move(prims[k]));
+    }
+    s.meshes.push_back(std::move(mesh));
+    s.instances.push_back(Instance{});
+    return s;
+}
+
+// Length of [p, q] inside the closed box (open = false) or the open box.
+double box_length(const Vec3& p, const Vec3& q, const Vec3& lo, const Vec3& hi, bool open) {
+    const Vec3 d = sub(q, p);
+    double t0 = 0.0, t1 = 1.0;
+    for (size_t a = 0; a < 3; ++a) {
+        if (d[a] == 0.0) {
+            if (open ? (p[a] <= lo[a] || p[a] >= hi[a]) : (p[a] < lo[a] || p[a] > hi[a])) return 0.0;
+            continue;
+        }
+        double u = (lo[a] - p[a]) / d[a], v = (hi[a] - p[a]) / d[a];
+        if (u > v) std::swap(u, v);
+        t0 = std::max(t0, u);
+        t1 = std::min(t1, v);
+    }
+    return t1 > t0 ? (t1 - t0) * length(d) : 0.0;
+}
+
+// Length of [p, q] inside the ball of radius r about the origin.
+double ball_length(const Vec3& p, const Vec3& q, double r) {
+    const Vec3 d = sub(q, p);
+    const double a = dot(d, d), b = 2 * dot(p, d), c = dot(p, p) - r * r;
+    const double disc = b * b - 4 * a * c;
+    if (!(disc > 0.0) || !(a > 0.0)) return 0.0;
+    const double s = std::sqrt(disc);
+    const double t0 = std::max(0.0, (-b - s) / (2 * a)), t1 = std::min(1.0, (-b + s) / (2 * a));
+    return t1 > t0 ? (t1 - t0) * std::sqrt(a) : 0.0;
+}
+
+// Length of [p, q] inside the torus (axis z, radii R and r): the sign
+// changes of its implicit function, sampled finely then bisected.
+double torus_length(const Vec3& p, const Vec3& q, double R, double r) {
+    auto f = [&](double t) {
+        const double x = p[0] + t * (q[0] - p[0]), y = p[1] + t * (q[1] - p[1]), z = p[2] + t * (q[2] - p[2]);
+        const double rho = std::sqrt(x * x + y * y) - R;
+        return rho * rho + z * z - r * r;
+    };
+    const int steps = 4000;
+    double inside = 0.0, prev_t = 0.0, prev_f = f(0.0);
+    double enter = prev_f < 0 ? 0.0 : -1.0;
+    for (int k = 1; k <= steps; ++k) {
+        const double t = double(k) / steps, v = f(t);
+        if ((v < 0) != (prev_f < 0)) {
+            double a = prev_t, b = t;
+            for (int it = 0; it < 60; ++it) {
+                const double m = 0.5 * (a + b);
+                if ((f(m) < 0) == (prev_f < 0)) a = m; else b = m;
+            }
+            const double x = 0.5 * (a + b);
+            if (v < 0) enter = x; else { inside += x - enter; enter = -1.0; }
+        }
+        prev_t = t;
+        prev_f = v;
+    }
+    if (enter >= 0.0) inside += 1.0 - enter;
+    return inside * length(sub(q, p));
+}
+
+double diagonal(const CellsResult& r) {
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (const Solid& s : r.solids)
+        for (const Vec3& v : s.points)
+            for (size_t a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], v[a]);
+                hi[a] = std::max(hi[a], v[a]);
+            }
+    return length(sub(hi, lo));
+}
+
+// Does [p, q] meet an edge of the solid's triangles (so a vertex too)?
+// Exact for coordinates that are multiples of 1/2 (doubled to integers).
+bool through_edge(const Vec3& p, const Vec3& q, const Solid& s) {
+    using I3 = std::array<int64_t, 3>;
+    auto twice = [](const Vec3& v) { return I3{std::llround(2 * v[0]), std::llround(2 * v[1]), std::llround(2 * v[2])}; };
+    auto minus = [](const I3& a, const I3& b) { return I3{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
+    auto crs = [](const I3& a, const I3& b) {
+        return I3{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    };
+    auto dt = [](const I3& a, const I3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+    const I3 P = twice(p), D = minus(twice(q), P);
+    for (const auto& t : s.triangles)
+        for (size_t k = 0; k < 3; ++k) {
+            const I3 A = twice(s.points[t[k]]), E = minus(twice(s.points[t[(k + 1) % 3]]), A);
+            const I3 AP = minus(A, P), n = crs(D, E);
+            if (dt(AP, n) != 0) continue;  // not coplanar
+            const int64_t den = dt(n, n);
+            if (den == 0) continue;  // parallel: along the edge, a chord in a face
+            const int64_t tn = dt(crs(AP, E), n), sn = dt(crs(AP, D), n);
+            if (tn >= 0 && tn <= den && sn >= 0 && sn <= den) return true;
+        }
+    return false;
+}
+
+}  // namespace
+
+// A closed box whose faces are split into unit squares (two triangles
+// each), as a voxel-aligned mesh is: many edges for chords to pass through.
+void add_tiled_box(Primitive& p, int lo, int hi, bool inward) {
+    const int n = hi - lo;
+    for (int axis = 0; axis < 3; ++axis)
+        for (int side = 0; side < 2; ++side) {
+            const size_t u = size_t(axis + 1) % 3, v = size_t(axis + 2) % 3;
+            const uint32_t base = uint32_t(p.positions.size());
+            for (int j = 0; j <= n; ++j)
+                for (int i = 0; i <= n; ++i) {
+                    Vec3 x{};
+                    x[size_t(axis)] = side ? hi : lo;
+                    x[u] = lo + i;
+                    x[v] = lo + j;
+                    p.positions.push_back(x);
+                }
+            // Outward on the high side when (u, v) winds counter-clockwise.
+            const bool flip = (side == 0) != inward;
+            for (int j = 0; j < n; ++j)
+                for (int i = 0; i < n; ++i) {
+                    const uint32_t a = base + uint32_t(j * (n + 1) + i), b = a + 1, c = a + uint32_t(n + 1), d = c + 1;
+                    const uint32_t tris[2][3] = {{a, b, d}, {a, d, c}};
+                    for (const auto& t : tris) {
+                        p.indices.push_back(t[0]);
+                        p.indices.push_back(flip ? t[2] : t[1]);
+                        p.indices.push_back(flip ? t[1] : t[2]);
+                    }
+                }
+        }
+}
+
+TEST_CASE("exact chords: box in box with centre endpoints, through edges and vertices, equal the exact value", "[chords]") {
+    Primitive p;
+    add_tiled_box(p, 0, 10, false);
+    add_tiled_box(p, 3, 7, true);
+    const CellsResult r = cells_of(scene_with({p}), 12);
+    REQUIRE(r.voxels.grid.voxel_size == 1.0);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    const auto& cells = r.cells.cells;
+    size_t chords = 0, through = 0, wrong = 0;
+    double worst = 0.0;
+    for (size_t j = 0; j < cells.size(); ++j)
+        for (size_t i = 0; i < j; i += 3) {
+            const Vec3& a = cells[i].centre;
+            const Vec3& b = cells[j].centre;
+            const double want = box_length(a, b, {0, 0, 0}, {10, 10, 10}, false) -
+                                box_length(a, b, {3, 3, 3}, {7, 7, 7}, true);
+            double got = 0.0;
+            tracer.thickness(a, b, false, &got);
+            ++chords;
+            through += through_edge(a, b, *r.solid_ptrs[0]);
+            const double err = std::fabs(got - want);
+            worst = std::max(worst, err);
+            wrong += err > 1e-9;
+        }
+    CAPTURE(chords, through, worst);
+    CHECK(wrong == 0);
+    // The case is only a test of the degenerate paths if many chords take them.
+    CHECK(double(through) >= 0.1 * double(chords));
+    WARN("box in box: " << through << " of " << chords << " chords through an edge or vertex; worst error " << worst);
+}
+
+TEST_CASE("exact chords: chords lying in a face count as inside (surface endpoints on a box)", "[chords]") {
+    Primitive p;
+    add_box(p, {0, 0, 0}, {10, 10, 10}, false);
+    add_box(p, {3, 3, 3}, {7, 7, 7}, true);
+    const CellsResult r = cells_of(scene_with({p}), 12);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    // Points at thirds are not exact in binary: the lattice's rounding of
+    // them (2^-30 of the grid) is the error left.
+    const double tol = 1e-7 * diagonal(r);
+    const auto& cells = r.cells.cells;
+    size_t in_face = 0, wrong = 0;
+    for (size_t j = 0; j < cells.size(); ++j)
+        for (size_t i = 0; i < j; i += 2) {
+            const Vec3& a = cells[i].point;
+            const Vec3& b = cells[j].point;
+            const double want = box_length(a, b, {0, 0, 0}, {10, 10, 10}, false) -
+                                box_length(a, b, {3, 3, 3}, {7, 7, 7}, true);
+            double got = 0.0;
+            tracer.thickness(a, b, false, &got);
+            for (size_t ax = 0; ax < 3; ++ax) in_face += a[ax] == b[ax] && (a[ax] == 0 || a[ax] == 10);
+            wrong += std::fabs(got - want) > tol;
+        }
+    CHECK(in_face > 1000);
+    CHECK(wrong == 0);
+}
+
+TEST_CASE("exact chords: cube-cavity equals the cube's length minus the cavity's, within the tessellation", "[chords]") {
+    const CellsResult r = cells_of(make_sample("cube-cavity"), 25);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    // The cavity polyhedron lies between the balls of radius r_in (its
+    // faces' nearest distance to the centre) and 0.3 (its vertices).
+    const Solid& s = *r.solid_ptrs[0];
+    double r_in = 0.3;
+    for (const auto& t : s.triangles) {
+        const Vec3 &A = s.points[t[0]], &B = s.points[t[1]], &C = s.points[t[2]];
+        if (std::fabs(A[0]) == 0.5 || std::fabs(A[1]) == 0.5 || std::fabs(A[2]) == 0.5) continue;  // a cube face
+        const Vec3 n = cross(sub(B, A), sub(C, A));
+        const double nl = length(n);
+        if (nl > 0) r_in = std::min(r_in, std::fabs(dot(n, A)) / nl);
+    }
+    REQUIRE(r_in > 0.29);
+    const auto& cells = r.cells.cells;
+    const double tol = 1e-7 * diagonal(r);
+    size_t chords = 0, outside = 0;
+    for (auto ep : {Endpoints::surface, Endpoints::centre})
+        for (size_t j = 0; j < cells.size(); ++j)
+            for (size_t i = 0; i < j; i += 5) {
+                const Vec3& a = cells[i].endpoint(ep);
+                const Vec3& b = cells[j].endpoint(ep);
+                // Closed, and a little wider: cells' points on a face can be an
+                // ulp off it (0.5 + 1.1e-16), and a chord along the face counts.
+                const double w = 0.5 + 1e-12;
+                const double cube = box_length(a, b, {-w, -w, -w}, {w, w, w}, false);
+                const double most = cube - ball_length(a, b, r_in), least = cube - ball_length(a, b, 0.3);
+                double got = 0.0;
+                tracer.thickness(a, b, false, &got);
+                ++chords;
+                outside += got > most + tol || got < least - tol;
+            }
+    CAPTURE(chords);
+    CHECK(outside == 0);
+}
+
+TEST_CASE("exact chords: torus equals the analytic torus-line length, within the tessellation", "[chords]") {
+    const CellsResult r = cells_of(make_sample("torus"), 60);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    // How far the tessellated surface strays from the torus (R 1, r 0.4):
+    // largest at triangle centroids and edge midpoints.
+    const Solid& s = *r.solid_ptrs[0];
+    double dev = 0.0;
+    auto tube = [](const Vec3& x) { return std::hypot(std::hypot(x[0], x[1]) - 1.0, x[2]); };
+    for (const auto& t : s.triangles) {
+        const Vec3 &A = s.points[t[0]], &B = s.points[t[1]], &C = s.points[t[2]];
+        for (const Vec3& x : {mul(add(add(A, B), C), 1.0 / 3.0), mul(add(A, B), 0.5), mul(add(B, C), 0.5), mul(add(C, A), 0.5)})
+            dev = std::max(dev, std::fabs(tube(x) - 0.4));
+    }
+    dev *= 1.5;
+    REQUIRE(dev < 0.01);
+    const auto& cells = r.cells.cells;
+    const double tol = 1e-7 * diagonal(r);
+    std::mt19937_64 rng(7);
+    size_t outside = 0;
+    const size_t chords = 4000;
+    for (size_t k = 0; k < chords; ++k) {
+        const Vec3& a = cells[rng() % cells.size()].point;
+        const Vec3& b = cells[rng() % cells.size()].point;
+        double got = 0.0;
+        tracer.thickness(a, b, false, &got);
+        const double most = torus_length(a, b, 1.0, 0.4 + dev), least = torus_length(a, b, 1.0, 0.4 - dev);
+        outside += got > most + tol || got < least - tol;
+    }
+    CHECK(outside == 0);
+}
+
+TEST_CASE("exact chords agree with the CGAL reference engine, degenerate chords included", "[chords]") {
+    struct Case {
+        const char* name;
+        Scene scene;
+        uint32_t n;
+    };
+    Primitive box;
+    add_tiled_box(box, 0, 10, false);
+    add_tiled_box(box, 3, 7, true);
+    std::vector<Case> cases;
+    cases.push_back({"box-in-box", scene_with({box}), 12});
+    cases.push_back({"cube-cavity", make_sample("cube-cavity"), 25});
+    cases.push_back({"torus", make_sample("torus"), 40});
+    cases.push_back({"bottle", make_sample("bottle"), 32});
+    for (const Case& c : cases) {
+        const CellsResult r = cells_of(c.scene, c.n);
+        const ChordTracer fast(r.solid_ptrs, r.cells.grid);
+        const ReferenceChordTracer reference(r.solid_ptrs, fast.surface_tolerance());
+        const double tol = 1e-6 * diagonal(r);
+        const auto& cells = r.cells.cells;
+        std::mt19937_64 rng(11);
+        size_t chords = 0, differ = 0;
+        double worst = 0.0;
+        for (auto ep : {Endpoints::surface, Endpoints::centre})
+            for (bool merged : {false, true})
+                for (size_t k = 0; k < 600; ++k) {
+                    const Vec3& a = cells[rng() % cells.size()].endpoint(ep);
+                    const Vec3& b = cells[rng() % cells.size()].endpoint(ep);
+                    double x[8] = {}, y[8] = {};
+                    fast.thickness(a, b, merged, x);
+                    reference.thickness(a, b, merged, y);
+                    for (size_t m = 0; m < (merged ? 1 : r.solids.size()); ++m) {
+                        const double e = std::fabs(x[m] - y[m]);
+                        worst = std::max(worst, e);
+                        differ += e > tol;
+                    }
+                    ++chords;
+                }
+        CAPTURE(c.name, chords, worst, tol);
+        CHECK(differ == 0);
+    }
+}
+
+TEST_CASE("exact chord table: zero diagonal, within the chord's length, same for 1, 2 and 8 threads", "[chords]") {
+    const CellsResult r = cells_of(make_sample("bottle"), 20);
+    ChordsJob job;
+    const ChordTable t = exact_chords(r.solid_ptrs, r.cells, job);
+    REQUIRE(t.thickness.size() == 2);
+    const auto& cells = r.cells.cells;
+    size_t over = 0, negative = 0;
+    for (uint32_t j = 0; j < t.cell_count; ++j) {
+        CHECK(t.thickness[0][packed_index(j, j)] == 0.0f);
+        for (uint32_t i = 0; i < j; ++i) {
+            const double len = length(sub(cells[i].point, cells[j].point));
+            const double g = t.thickness[0][packed_index(i, j)], l = t.thickness[1][packed_index(i, j)];
+            negative += g < 0 || l < 0;
+            // Glass and liquid share only their coincident faces.
+            over += g + l > len * (1 + 1e-6) + 1e-9;
+        }
+    }
+    CHECK(negative == 0);
+    CHECK(over == 0);
+    job.merge_media = true;
+    const ChordTable merged = exact_chords(r.solid_ptrs, r.cells, job);
+    size_t differ = 0;
+    for (uint64_t k = 0; k < packed_count(t.cell_count); ++k)
+        differ += std::fabs(merged.thickness[0][k] - (t.thickness[0][k] + t.thickness[1][k])) > 1e-5f;
+    CHECK(differ == 0);
+    job.merge_media = false;
+    for (size_t threads : {1, 2, 8}) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        CHECK(exact_chords(r.solid_ptrs, r.cells, job).thickness == t.thickness);
+    }
+}
+
+TEST_CASE("exact chords are symmetric in their endpoints and zero for a point", "[chords]") {
+    const CellsResult r = cells_of(make_sample("torus"), 30);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    const auto& cells = r.cells.cells;
+    std::mt19937_64 rng(3);
+    double worst = 0.0;
+    for (size_t k = 0; k < 3000; ++k) {
+        const Vec3& a = cells[rng() % cells.size()].point;
+        const Vec3& b = cells[rng() % cells.size()].centre;
+        double x = 0.0, y = 0.0;
+        tracer.thickness(a, b, false, &x);
+        tracer.thickness(b, a, false, &y);
+        worst = std::max(worst, std::fabs(x - y));
+    }
+    CHECK(worst <= 1e-12);
+    double z = 1.0;
+    tracer.thickness(cells[0].point, cells[0].point, false, &z);
+    CHECK(z == 0.0);
+}
+
+TEST_CASE("the voxel engine converges to the exact engine as the resolution grows", "[chords]") {
+    double last = INFINITY;
+    for (uint32_t n : {12u, 24u, 48u}) {
+        const CellsResult r = cells_of(make_sample("cube-cavity"), n);
+        const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+        const auto& cells = r.cells.cells;
+        const auto& inside = r.voxels.inside[0];
+        double sum = 0.0;
+        size_t count = 0;
+        std::mt19937_64 rng(5);
+        for (size_t k = 0; k < 4000; ++k) {
+            const Vec3& a = cells[rng() % cells.size()].centre;
+            const Vec3& b = cells[rng() % cells.size()].centre;
+            double exact = 0.0;
+            tracer.thickness(a, b, false, &exact);
+            sum += std::fabs(voxel_segment_length(r.voxels.grid, inside, 1, a, b) - exact);
+            ++count;
+        }
+        const double mean = sum / double(count);
+        CAPTURE(n, mean, last);
+        CHECK(mean < 0.8 * last);
+        last = mean;
+    }
+}
+
+TEST_CASE("a fan of chords gives what its chords give one by one, to the bit", "[chords]") {
+    const CellsResult r = cells_of(make_sample("bottle"), 24);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    std::vector<Vec3> points;
+    for (const Cell& c : r.cells.cells) points.push_back(c.point);
+    const size_t m = points.size(), media = tracer.media();
+    std::vector<double> fan(m * media);
+    size_t differ = 0;
+    for (size_t j : {size_t(0), m / 3, m - 1}) {
+        tracer.fan(points[j], points.data(), m, false, fan.data());
+        for (size_t i = 0; i < m; ++i) {
+            double one[2] = {};
+            tracer.thickness(points[j], points[i], false, one);
+            for (size_t c = 0; c < media; ++c) differ += one[c] != fan[i * media + c];
+        }
+    }
+    CHECK(differ == 0);
+}
+
+TEST_CASE("the EXR export holds the full symmetric table in mesh units", "[chords]") {
+    const CellsResult r = cells_of(make_sample("bottle"), 12);
+    ChordsJob job;
+    const ChordTable t = exact_chords(r.solid_ptrs, r.cells, job);
+    const LutContent content = make_lut(r.cells, Endpoints::surface, t, 16, {"glass.outer", "liquid"});
+    const std::vector<uint8_t> file = encode_lut(content);
+    Lut lut;
+    REQUIRE(lut_load(file.data(), file.size(), lut) == LutResult::ok);
+    const std::string path = std::string(LUCENT_TEST_WORK_DIR) + "/chords-table.exr";
+    write_lut_exr(lut, path);
+    const std::vector<std::string> names = exr_channel_names(lut);
+    CHECK(names == std::vector<std::string>{"glass_outer", "liquid"});
+    Imf::InputFile in(path.c_str());
+    const Imath::Box2i box = in.header().dataWindow();
+    const int m = int(lut.cell_count());
+    REQUIRE(box.max.x - box.min.x + 1 == m);
+    REQUIRE(box.max.y - box.min.y + 1 == m);
+    std::vector<float> pixels(size_t(m) * m * 2);
+    Imf::FrameBuffer fb;
+    for (int c = 0; c < 2; ++c)
+        fb.insert(names[size_t(c)], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(pixels.data() + size_t(c) * m * m),
+                                               sizeof(float), sizeof(float) * size_t(m)));
+    in.setFrameBuffer(fb);
+    in.readPixels(box.min.y, box.max.y);
+    size_t differ = 0, asymmetric = 0;
+    for (int c = 0; c < 2; ++c)
+        for (int y = 0; y < m; ++y)
+            for (int x = 0; x < m; ++x) {
+                const float v = pixels[size_t(c) * m * m + size_t(y) * m + size_t(x)];
+                differ += v != float(lut.thickness(uint32_t(x), uint32_t(y), uint32_t(c)));
+                asymmetric += v != pixels[size_t(c) * m * m + size_t(x) * m + size_t(y)];
+            }
+    CHECK(differ == 0);
+    CHECK(asymmetric == 0);
+}

@@ -175,6 +175,9 @@ int main(int argc, char** argv) {
             columns.push_back(j);
             chords += j;
         }
+        // One-thread measurements in their own scope: Embree's device with
+        // threads=1 limits TBB to one thread while it lives.
+        {
         const lucent::ChordTracer tracer(r.solid_ptrs, r.cells.grid);
         const EmbreeScene embree(r.solid_ptrs);
         const double top = r.cells.grid.origin[2] + r.cells.grid.dims[2] * r.cells.grid.voxel_size;
@@ -210,6 +213,7 @@ int main(int argc, char** argv) {
         std::printf("%-12s %4u %6u %9llu | %9.3g %9.3g %9.3g | %7.2f %7.1f\n", sc.name, sc.resolution, m,
                     static_cast<unsigned long long>(chords), fast, emb, cg, fast / emb, fast / cg);
         std::fflush(stdout);
+        }
 
         // The bake end to end, all threads.
         std::vector<double> t_bake, t_chords;
@@ -234,10 +238,11 @@ int main(int argc, char** argv) {
                 bake_lines.push_back(line);
             }
         }
-        char line[256];
-        std::snprintf(line, sizeof line, "; chords %.2f s (%.3g pairs/s), bake %.2f s, peak RSS %.0f MiB so far",
+        char line[320];
+        std::snprintf(line, sizeof line,
+                      "; chords %.2f s (%.3g pairs/s), bake %.2f s, float table %.0f MiB, peak RSS %.0f MiB so far",
                       median(t_chords), double(lucent::packed_count(m)) / median(t_chords), median(t_bake),
-                      peak_rss_mib());
+                      4.0 * double(lucent::packed_count(m)) * double(media) / 1048576.0, peak_rss_mib());
         bake_lines.back() += line;
         if (std::string(sc.name) == "bottle")
             bake_lines.back() += median(t_bake) < 3.0 ? "  [goal < 3 s: met]" : "  [goal < 3 s: NOT met]";

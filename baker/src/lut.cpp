@@ -5,6 +5,8 @@
 #include "lucent/lut.hpp"
 #include "lucent/packed.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -277,8 +279,10 @@ LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& t
     lut.endpoints = endpoints;
     lut.grid = cells.grid;
     lut.cells = lut_cells(cells, endpoints);
-    for (size_t c = 0; c < table.thickness.size(); ++c)
-        lut.channels.push_back(quantize_channel(table.thickness[c], bits, c < names.size() ? names[c] : ""));
+    lut.channels.resize(table.thickness.size());
+    tbb::parallel_for(size_t(0), table.thickness.size(), [&](size_t c) {
+        lut.channels[c] = quantize_channel(table.thickness[c], bits, c < names.size() ? names[c] : "");
+    });
     return lut;
 }
 
@@ -413,6 +417,10 @@ std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t 
     out.insert(out.end(), records.begin(), records.end());
     end_section(0, start);
 
+    // The channels' codec data are independent: encoded side by side.
+    std::vector<std::vector<uint8_t>> encoded(lut.channels.size());
+    if (codec == LutCodec::prans)
+        tbb::parallel_for(size_t(0), lut.channels.size(), [&](size_t c) { encoded[c] = prans_encode(lut, c, max_error); });
     for (uint32_t c = 0; c < lut.channels.size(); ++c) {
         const LutChannel& ch = lut.channels[c];
         start = begin_section(c + 1, lut_section_channel, c);
@@ -433,8 +441,8 @@ std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t 
                 for (uint16_t v : ch.codes16) put_u16(out, v);
             }
         } else {
-            const std::vector<uint8_t> data = prans_encode(lut, c, max_error);
-            out.insert(out.end(), data.begin(), data.end());
+            out.insert(out.end(), encoded[c].begin(), encoded[c].end());
+            encoded[c] = {};
         }
         end_section(c + 1, start);
     }

@@ -226,8 +226,8 @@ int main(int argc, char** argv) {
             t_chords.push_back(seconds_since(c0));
             std::vector<std::string> names;
             for (const lucent::Solid& s : rb.solids) names.push_back(s.name);
-            const lucent::LutContent lut = lucent::make_lut(rb.cells, lucent::Endpoints::surface, table, 8, names);
-            table = lucent::ChordTable{};
+            const lucent::LutContent lut =
+                lucent::make_lut(rb.cells, lucent::Endpoints::surface, std::move(table), 8, names);
             const std::vector<uint8_t> bytes = lucent::encode_lut(lut);
             t_bake.push_back(seconds_since(b0));
             if (run == 0) {

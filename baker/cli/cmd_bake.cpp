@@ -19,6 +19,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <utility>
 
 namespace lucent::cli {
 namespace {
@@ -105,8 +106,7 @@ int run_bake(const Args& args) {
     } else {
         for (const Solid& s : r.solids) names.push_back(s.name);
     }
-    const LutContent lut = make_lut(r.cells, chords_job.endpoints, table, bits, names);
-    table = ChordTable{};  // the float table is no longer needed
+    const LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names);
     const std::vector<uint8_t> bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near);
     write_file_bytes(out, bytes);
     nlohmann::ordered_json accuracy;

@@ -708,7 +708,10 @@ ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& ce
     for (uint32_t i = 0; i < m; ++i) points[i] = cells.cells[i].endpoint(job.endpoints);
     ChordTable table;
     table.cell_count = m;
-    table.thickness.assign(channels, std::vector<float>(entries, 0.0f));
+    // One channel at a time: a temporary vector copied into each would
+    // briefly hold the table once more.
+    table.thickness.resize(channels);
+    for (std::vector<float>& t : table.thickness) t.assign(entries, 0.0f);
     std::atomic<uint64_t> done{0};
     // Column j holds the chords (i, j), i < j: one fan from point j.
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, m, 1), [&](const tbb::blocked_range<uint32_t>& range) {

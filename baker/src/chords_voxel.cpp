@@ -88,7 +88,10 @@ ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const Chord
 
     ChordTable table;
     table.cell_count = m;
-    table.thickness.assign(channels, std::vector<float>(entries, 0.0f));
+    // One channel at a time: a temporary vector copied into each would
+    // briefly hold the table once more.
+    table.thickness.resize(channels);
+    for (std::vector<float>& t : table.thickness) t.assign(entries, 0.0f);
     std::atomic<uint64_t> done{0};
     // Column j holds the chords (i, j), i <= j: j + 1 entries, so columns are
     // handed out one by one (grain 1) for balance.

@@ -272,18 +272,23 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
     return ch;
 }
 
-LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
+LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
                     const std::vector<std::string>& names) {
     LutContent lut;
     lut.bits = bits;
     lut.endpoints = endpoints;
     lut.grid = cells.grid;
     lut.cells = lut_cells(cells, endpoints);
-    lut.channels.resize(table.thickness.size());
-    tbb::parallel_for(size_t(0), table.thickness.size(), [&](size_t c) {
-        lut.channels[c] = quantize_channel(table.thickness[c], bits, c < names.size() ? names[c] : "");
-    });
+    for (size_t c = 0; c < table.thickness.size(); ++c) {
+        lut.channels.push_back(quantize_channel(table.thickness[c], bits, c < names.size() ? names[c] : ""));
+        std::vector<float>().swap(table.thickness[c]);
+    }
     return lut;
+}
+
+LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
+                    const std::vector<std::string>& names) {
+    return make_lut(cells, endpoints, ChordTable(table), bits, names);
 }
 
 // Estimated bits of a lossless PRANS channel (token entropy per context

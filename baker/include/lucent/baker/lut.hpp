@@ -60,6 +60,10 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
 // A complete content from the stages' results: channel c named names[c].
 LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
                     const std::vector<std::string>& names);
+// The same, consuming the table: each float channel is released once it is
+// quantized, so the peak is the float table plus one channel of codes.
+LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
+                    const std::vector<std::string>& names);
 
 // The .tlut bytes. max_error > 0 (prans only, at most lut_max_code_error)
 // is the near-lossless mode: every decoded code is within max_error of the

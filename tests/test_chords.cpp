@@ -486,3 +486,30 @@ TEST_CASE("the EXR export holds the full symmetric table in mesh units", "[chord
     CHECK(differ == 0);
     CHECK(asymmetric == 0);
 }
+
+TEST_CASE("exact chords do not depend on the mesh's scale or position (1e-6 to 1e6)", "[chords]") {
+    const Scene base = make_sample("cube-cavity");
+    const CellsResult r0 = cells_of(base, 12);
+    const ChordTracer t0(r0.solid_ptrs, r0.cells.grid);
+    for (double scale : {1e-6, 1e6}) {
+        Scene s = base;
+        for (Primitive& p : s.meshes[0].primitives)
+            for (Vec3& v : p.positions)
+                for (size_t a = 0; a < 3; ++a) v[a] = v[a] * scale + 3.0 * scale;
+        const CellsResult r = cells_of(s, 12);
+        REQUIRE(r.cells.cells.size() == r0.cells.cells.size());
+        const ChordTracer t(r.solid_ptrs, r.cells.grid);
+        const auto& c0 = r0.cells.cells;
+        const auto& c = r.cells.cells;
+        double worst = 0.0;
+        for (size_t j = 0; j < c.size(); j += 3)
+            for (size_t i = 0; i < j; i += 7) {
+                double a = 0.0, b = 0.0;
+                t0.thickness(c0[i].centre, c0[j].centre, false, &a);
+                t.thickness(c[i].centre, c[j].centre, false, &b);
+                worst = std::max(worst, std::fabs(b / scale - a));
+            }
+        CAPTURE(scale, worst);
+        CHECK(worst <= 1e-6);
+    }
+}

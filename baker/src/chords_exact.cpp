@@ -11,8 +11,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <cstring>
-#include <cstdio>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -204,12 +202,11 @@ struct CrossingPlane {
     }
 };
 
-#ifndef LUCENT_CHORD_PACKET
-#define LUCENT_CHORD_PACKET 32
-#endif
-constexpr size_t packet = LUCENT_CHORD_PACKET;  // chords traversed together
-constexpr size_t lanes = 4;                     // floats per SSE register
-constexpr size_t groups = packet / lanes;
+// Chords traversed together (a mask bit each). 32 measured fastest on the
+// bottle (4: 6.5 s, 8: 5.7, 16: 5.0, 32: 4.8 at N = 36 on one thread).
+constexpr size_t packet = 32;
+constexpr size_t lanes = 4;  // floats per SSE register
+static_assert(packet <= 32 && packet % lanes == 0, "one 32-bit mask per packet");
 
 struct StackEntry {
     uint32_t node;
@@ -569,7 +566,6 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s) const {
     Ray& ray = s.rays[0];
     ray.crossings.clear();
     ray.on_face.clear();
-    // (dir and inv are rebuilt by traverse() from d.)
     // Straight up to the lattice's top face, which lies past the box.
     ray.d[0] = 0;
     ray.d[1] = 0;

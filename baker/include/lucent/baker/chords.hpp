@@ -63,8 +63,8 @@ double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_
 // The exact engine's queries: the solids (all of one mesh, one medium each)
 // prepared once, then the thickness of any segment, from any thread.
 //
-// Method. Coordinates are snapped to an integer lattice of 2^30 steps over
-// the grid's extent (a step is about 1e-9 of it), so every predicate below is
+// Method. Coordinates are snapped to an integer lattice of 2^29 to 2^30 steps
+// across the grid (a step is at most 2e-9 of it), so every predicate below is
 // exact in 64- and 128-bit integers. The line through p and q is tested
 // against each candidate triangle (from a bounding volume hierarchy) by the
 // signs of its Pluecker products with the three edges; a zero sign (the line

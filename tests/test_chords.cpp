@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <random>
 #include <string>
 
@@ -512,4 +513,17 @@ TEST_CASE("exact chords do not depend on the mesh's scale or position (1e-6 to 1
         CAPTURE(scale, worst);
         CHECK(worst <= 1e-6);
     }
+}
+
+TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[chords]") {
+    // On a CPU without AVX2 both tracers take the baseline; the case then
+    // only checks that LUCENT_NO_AVX2 changes nothing.
+    const CellsResult r = cells_of(make_sample("bottle"), 20);
+    ChordsJob job;
+    ::unsetenv("LUCENT_NO_AVX2");
+    const ChordTable wide = exact_chords(r.solid_ptrs, r.cells, job);
+    ::setenv("LUCENT_NO_AVX2", "1", 1);
+    const ChordTable baseline = exact_chords(r.solid_ptrs, r.cells, job);
+    ::unsetenv("LUCENT_NO_AVX2");
+    CHECK(wide.thickness == baseline.thickness);
 }

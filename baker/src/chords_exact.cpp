@@ -11,9 +11,19 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 
+// x86-64 with GCC: an AVX2 build of the traversal, chosen at run time (the
+// rest of the library stays at the baseline instruction set). Clang does not
+// take `#pragma GCC target`; it builds the baseline only.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define LUCENT_CHORDS_AVX2 1
+#include <immintrin.h>
+#else
+#define LUCENT_CHORDS_AVX2 0
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
 #endif
 
 namespace lucent {
@@ -205,8 +215,7 @@ struct CrossingPlane {
 // Chords traversed together (a mask bit each). 32 measured fastest on the
 // bottle (4: 6.5 s, 8: 5.7, 16: 5.0, 32: 4.8 at N = 36 on one thread).
 constexpr size_t packet = 32;
-constexpr size_t lanes = 4;  // floats per SSE register
-static_assert(packet <= 32 && packet % lanes == 0, "one 32-bit mask per packet");
+static_assert(packet <= 32 && packet % 8 == 0, "one 32-bit mask per packet, whole vectors");
 
 struct StackEntry {
     uint32_t node;
@@ -235,7 +244,12 @@ struct ChordTracer::Impl {
     uint32_t build_node(uint32_t self, std::vector<uint32_t>& ids, std::vector<std::array<float, 3>>& centroids,
                         const std::vector<Triangle>& tris, uint32_t begin, uint32_t end, std::vector<Triangle>& out,
                         uint32_t depth);
+    bool use_avx2 = false;  // the CPU has AVX2: traverse_avx2()
     void traverse(const int64_t P[3], FanScratch& s, size_t count, float t_end) const;
+    void traverse_baseline(const int64_t P[3], FanScratch& s, size_t count, float t_end) const;
+#if LUCENT_CHORDS_AVX2
+    void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count, float t_end) const;
+#endif
     void start_winding(const int64_t P[3], FanScratch& s) const;
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, FanScratch& s) const;
     void sweep(LineCrossing* crossings, size_t n, std::vector<Interval>& on_face, bool merged, double chord_length,
@@ -402,162 +416,125 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
     return self;
 }
 
-// Collects, for each of the first `count` rays of s (all from P), the
-// crossings of its chord P + t d (t in (0, t_end]) by the shifted line, and
-// the pieces of it lying in a face. t > 0 is decided exactly; t_end only
-// bounds the search (the sweep clips to [0, 1]).
-void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count, float t_end) const {
-    const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
-    const float o[3] = {float(P[0]), float(P[1]), float(P[2])};
-    alignas(16) float inv[3][packet];
-    alignas(16) float dir[3][packet];  // d rounded, for the triangle filter
-    alignas(16) float dir_abs[3][packet];
-    for (size_t r = 0; r < packet; ++r)
-        for (size_t a = 0; a < 3; ++a) {
-            const int64_t d = s.rays[r < count ? r : 0].d[a];
-            inv[a][r] = d == 0 ? 1e30f : float(1.0 / double(d));
-            dir[a][r] = float(d);
-            dir_abs[a][r] = std::fabs(dir[a][r]);
-        }
-    const float margin = 1e-3f;
-    const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;
-    const double tolerance = surface_steps;
-    const size_t used_groups = (count + lanes - 1) / lanes;
+// The traversal in two builds of one source (chords_traverse.inc): the
+// baseline (SSE2 on x86-64, one float elsewhere) and, on x86-64, AVX2, chosen
+// at run time where the CPU has it (about 1.2x on the bottle). The AVX2
+// build enables no FMA, so the double arithmetic it inlines from the exact
+// path rounds exactly as the baseline's: a table is the same on every machine.
 #if defined(__SSE2__)
-    const __m128 t_lo = _mm_set1_ps(-margin), t_hi = _mm_set1_ps(t_end + margin);
-#endif
-    // Depth-first: at most one pending sibling per level.
-    if (s.stack.size() < max_depth + 2) s.stack.resize(max_depth + 2);
-    StackEntry* stack = s.stack.data();
-    size_t top = 0;
-    // The rays of `in` whose chord meets the node's box.
-    auto box_mask = [&](const Node& node, uint32_t in) {
-        uint32_t mask = 0;
-#if defined(__SSE2__)
-        const __m128 lx = _mm_set1_ps(node.lo[0] - o[0]), hx = _mm_set1_ps(node.hi[0] - o[0]);
-        const __m128 ly = _mm_set1_ps(node.lo[1] - o[1]), hy = _mm_set1_ps(node.hi[1] - o[1]);
-        const __m128 lz = _mm_set1_ps(node.lo[2] - o[2]), hz = _mm_set1_ps(node.hi[2] - o[2]);
-        for (size_t g = 0; g < used_groups; ++g) {
-            if (((in >> (g * lanes)) & 15u) == 0) continue;
-            const __m128 ix = _mm_load_ps(inv[0] + g * lanes), iy = _mm_load_ps(inv[1] + g * lanes),
-                         iz = _mm_load_ps(inv[2] + g * lanes);
-            const __m128 ax = _mm_mul_ps(lx, ix), bx = _mm_mul_ps(hx, ix);
-            const __m128 ay = _mm_mul_ps(ly, iy), by = _mm_mul_ps(hy, iy);
-            const __m128 az = _mm_mul_ps(lz, iz), bz = _mm_mul_ps(hz, iz);
-            const __m128 tmin = _mm_max_ps(_mm_max_ps(_mm_min_ps(ax, bx), _mm_min_ps(ay, by)),
-                                           _mm_max_ps(_mm_min_ps(az, bz), t_lo));
-            const __m128 tmax = _mm_min_ps(_mm_min_ps(_mm_max_ps(ax, bx), _mm_max_ps(ay, by)),
-                                           _mm_min_ps(_mm_max_ps(az, bz), t_hi));
-            mask |= uint32_t(_mm_movemask_ps(_mm_cmple_ps(tmin, tmax))) << (g * lanes);
-        }
+#define LV __m128
+#define LW 4
+#define LW_MASK 15u
+#define L_SET1 _mm_set1_ps
+#define L_LOAD _mm_load_ps
+#define L_ADD _mm_add_ps
+#define L_SUB _mm_sub_ps
+#define L_MUL _mm_mul_ps
+#define L_MIN _mm_min_ps
+#define L_MAX _mm_max_ps
+#define L_AND _mm_and_ps
+#define L_OR _mm_or_ps
+#define L_CMPLE _mm_cmple_ps
+#define L_CMPLT _mm_cmplt_ps
+#define L_CMPGT _mm_cmpgt_ps
+#define L_MOVEMASK _mm_movemask_ps
+#define L_ZERO _mm_setzero_ps
+#define L_ONES() _mm_castsi128_ps(_mm_set1_epi32(-1))
 #else
-        for (size_t r = 0; r < count; ++r) {
-            if (!(in & (1u << r))) continue;
-            float tmin = -margin, tmax = t_end + margin;
-            for (size_t a = 0; a < 3; ++a) {
-                const float t0 = (node.lo[a] - o[a]) * inv[a][r], t1 = (node.hi[a] - o[a]) * inv[a][r];
-                tmin = std::max(tmin, std::min(t0, t1));
-                tmax = std::min(tmax, std::max(t0, t1));
-            }
-            if (tmin <= tmax) mask |= 1u << r;
-        }
+#define LV float
+#define LW 1
+#define LW_MASK 1u
+#define L_SET1(x) (x)
+#define L_LOAD(p) (*(p))
+#define L_ADD(a, b) ((a) + (b))
+#define L_SUB(a, b) ((a) - (b))
+#define L_MUL(a, b) ((a) * (b))
+#define L_MIN(a, b) std::min(a, b)
+#define L_MAX(a, b) std::max(a, b)
+#define L_AND(a, b) ((a) * (b))
+#define L_OR(a, b) std::max(a, b)
+#define L_CMPLE(a, b) ((a) <= (b) ? 1.0f : 0.0f)
+#define L_CMPLT(a, b) ((a) < (b) ? 1.0f : 0.0f)
+#define L_CMPGT(a, b) ((a) > (b) ? 1.0f : 0.0f)
+#define L_MOVEMASK(m) ((m) != 0.0f ? 1 : 0)
+#define L_ZERO() 0.0f
+#define L_ONES() 1.0f
 #endif
-        return mask & in;
-    };
-    // Entries on the stack carry the rays already known to meet their box.
-    const uint32_t root = box_mask(nodes[0], all);
-    if (root != 0) stack[top++] = StackEntry{0, root};
-    while (top > 0) {
-        const StackEntry entry = stack[--top];
-        const Node& node = nodes[entry.node];
-        const uint32_t mask = entry.mask;
-        if (node.count == 0) {
-            const uint32_t right = box_mask(nodes[node.first + 1], mask);
-            if (right != 0) stack[top++] = StackEntry{node.first + 1, right};
-            const uint32_t left = box_mask(nodes[node.first], mask);
-            if (left != 0) stack[top++] = StackEntry{node.first, left};
-            continue;
-        }
-        for (uint32_t k = node.first; k < node.first + node.count; ++k) {
-            const Triangle& tri = triangles[k];
-            // What the rays share: the vertices relative to the origin and
-            // the edges' cross products with them.
-            int64_t V[3][3];
-            for (size_t v = 0; v < 3; ++v)
-                for (size_t a = 0; a < 3; ++a) V[v][a] = int64_t(tri.v[v][a]) - P[a];
-            int64_t X[3][3];  // X[e] = V[e] x V[e + 1]
-            for (size_t e = 0; e < 3; ++e) {
-                const int64_t* A = V[e];
-                const int64_t* B = V[(e + 1) % 3];
-                X[e][0] = A[1] * B[2] - A[2] * B[1];
-                X[e][1] = A[2] * B[0] - A[0] * B[2];
-                X[e][2] = A[0] * B[1] - A[1] * B[0];
-            }
-            const double dp = tri.nf[0] * Pf[0] + tri.nf[1] * Pf[1] + tri.nf[2] * Pf[2] - tri.offset;
-            const bool start_on_plane = std::fabs(dp) <= tolerance * tri.n_length;
-            uint32_t candidates = mask;
-            uint32_t certain_pos = 0, certain_neg = 0;  // crossed for certain, with this sign
-#if defined(__SSE2__)
-            // A filter in float, four rays at a time: an edge's product whose
-            // magnitude exceeds its rounding bound (well above the few float
-            // roundings it takes) has a certain sign, and two certain signs
-            // that differ rule the triangle out. The rest go to the exact test.
-            if (!start_on_plane) {
-                __m128 xs[3][3], xa[3][3];
-                for (size_t e = 0; e < 3; ++e)
-                    for (size_t a = 0; a < 3; ++a) {
-                        const float f = float(X[e][a]);
-                        xs[e][a] = _mm_set1_ps(f);
-                        xa[e][a] = _mm_set1_ps(std::fabs(f) * 1e-6f);
-                    }
-                candidates = 0;
-                for (size_t g = 0; g < used_groups; ++g) {
-                    if (((mask >> (g * lanes)) & 15u) == 0) continue;
-                    const __m128 dx = _mm_load_ps(dir[0] + g * lanes), dy = _mm_load_ps(dir[1] + g * lanes),
-                                 dz = _mm_load_ps(dir[2] + g * lanes);
-                    const __m128 ax = _mm_load_ps(dir_abs[0] + g * lanes), ay = _mm_load_ps(dir_abs[1] + g * lanes),
-                                 az = _mm_load_ps(dir_abs[2] + g * lanes);
-                    __m128 any_pos = _mm_setzero_ps(), any_neg = _mm_setzero_ps();
-                    __m128 all_pos = _mm_castsi128_ps(_mm_set1_epi32(-1)), all_neg = all_pos;
-                    for (size_t e = 0; e < 3; ++e) {
-                        const __m128 v = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, xs[e][0]), _mm_mul_ps(dy, xs[e][1])),
-                                                    _mm_mul_ps(dz, xs[e][2]));
-                        const __m128 b = _mm_add_ps(_mm_add_ps(_mm_mul_ps(ax, xa[e][0]), _mm_mul_ps(ay, xa[e][1])),
-                                                    _mm_mul_ps(az, xa[e][2]));
-                        const __m128 pos = _mm_cmpgt_ps(v, b), neg = _mm_cmplt_ps(v, _mm_sub_ps(_mm_setzero_ps(), b));
-                        any_pos = _mm_or_ps(any_pos, pos);
-                        any_neg = _mm_or_ps(any_neg, neg);
-                        all_pos = _mm_and_ps(all_pos, pos);
-                        all_neg = _mm_and_ps(all_neg, neg);
-                    }
-                    const uint32_t out = uint32_t(_mm_movemask_ps(_mm_and_ps(any_pos, any_neg)));
-                    candidates |= ((~out) & 15u) << (g * lanes);
-                    certain_pos |= uint32_t(_mm_movemask_ps(all_pos)) << (g * lanes);
-                    certain_neg |= uint32_t(_mm_movemask_ps(all_neg)) << (g * lanes);
-                }
-                candidates &= mask;
-            }
+#define LUCENT_TRAVERSE traverse_baseline
+#include "chords_traverse.inc"
+#undef LV
+#undef LW
+#undef LW_MASK
+#undef L_SET1
+#undef L_LOAD
+#undef L_ADD
+#undef L_SUB
+#undef L_MUL
+#undef L_MIN
+#undef L_MAX
+#undef L_AND
+#undef L_OR
+#undef L_CMPLE
+#undef L_CMPLT
+#undef L_CMPGT
+#undef L_MOVEMASK
+#undef L_ZERO
+#undef L_ONES
+#undef LUCENT_TRAVERSE
+
+#if LUCENT_CHORDS_AVX2
+#pragma GCC push_options
+#pragma GCC target("avx2")
+#define LV __m256
+#define LW 8
+#define LW_MASK 255u
+#define L_SET1 _mm256_set1_ps
+#define L_LOAD _mm256_load_ps
+#define L_ADD _mm256_add_ps
+#define L_SUB _mm256_sub_ps
+#define L_MUL _mm256_mul_ps
+#define L_MIN _mm256_min_ps
+#define L_MAX _mm256_max_ps
+#define L_AND _mm256_and_ps
+#define L_OR _mm256_or_ps
+#define L_CMPLE(a, b) _mm256_cmp_ps(a, b, _CMP_LE_OQ)
+#define L_CMPLT(a, b) _mm256_cmp_ps(a, b, _CMP_LT_OQ)
+#define L_CMPGT(a, b) _mm256_cmp_ps(a, b, _CMP_GT_OQ)
+#define L_MOVEMASK _mm256_movemask_ps
+#define L_ZERO _mm256_setzero_ps
+#define L_ONES() _mm256_castsi256_ps(_mm256_set1_epi32(-1))
+#define LUCENT_TRAVERSE traverse_avx2
+#include "chords_traverse.inc"
+#undef LV
+#undef LW
+#undef LW_MASK
+#undef L_SET1
+#undef L_LOAD
+#undef L_ADD
+#undef L_SUB
+#undef L_MUL
+#undef L_MIN
+#undef L_MAX
+#undef L_AND
+#undef L_OR
+#undef L_CMPLE
+#undef L_CMPLT
+#undef L_CMPGT
+#undef L_MOVEMASK
+#undef L_ZERO
+#undef L_ONES
+#undef LUCENT_TRAVERSE
+#pragma GCC pop_options
 #endif
-            if (candidates == 0) continue;
-            const CrossingPlane plane(tri, V);
-            for (uint32_t left = candidates; left != 0; left &= left - 1) {
-                const size_t r = size_t(__builtin_ctz(left));
-                Ray& ray = s.rays[r];
-                const int64_t* d = ray.d;
-                if (start_on_plane) {
-                    const double dq = dp + tri.nf[0] * double(d[0]) + tri.nf[1] * double(d[1]) + tri.nf[2] * double(d[2]);
-                    if (std::fabs(dq) <= tolerance * tri.n_length) add_face_overlap(tri, P, d, ray);
-                }
-                const uint32_t bit = 1u << r;
-                int side0 = certain_pos & bit ? 1 : certain_neg & bit ? -1 : 0;
-                if (side0 == 0 && !exact_sides(d, V, X, side0)) continue;
-                double t;
-                if (!plane.after_start(tri, V, ray, t)) continue;
-                if (t > double(t_end)) continue;
-                ray.crossings.push_back(LineCrossing{t, int16_t(-side0), tri.medium});
-            }
-        }
+
+void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count, float t_end) const {
+#if LUCENT_CHORDS_AVX2
+    if (use_avx2) {
+        traverse_avx2(P, s, count, t_end);
+        return;
     }
+#endif
+    traverse_baseline(P, s, count, t_end);
 }
 
 // The winding number of each medium at the (shifted) origin P: minus the
@@ -675,6 +652,11 @@ void ChordTracer::Impl::sweep(LineCrossing* crossings, size_t n, std::vector<Int
 
 ChordTracer::ChordTracer(const std::vector<const Solid*>& solids, const Grid& grid) : impl_(new Impl) {
     impl_->build(solids, grid);
+#if LUCENT_CHORDS_AVX2
+    // LUCENT_NO_AVX2 set (to anything) keeps the baseline build, for the test
+    // that compares the two and for timing them.
+    impl_->use_avx2 = __builtin_cpu_supports("avx2") && std::getenv("LUCENT_NO_AVX2") == nullptr;
+#endif
 }
 ChordTracer::~ChordTracer() = default;
 size_t ChordTracer::media() const { return impl_->media; }

@@ -1,15 +1,13 @@
 // The exact chords engine (see chords.hpp for the method).
 #include "lucent/baker/chords.hpp"
 
+#include "chords_table.hpp"
+
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/vec3.hpp"
 #include "lucent/packed.hpp"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 
@@ -462,25 +460,6 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
 #endif
 #define LUCENT_TRAVERSE traverse_baseline
 #include "chords_traverse.inc"
-#undef LV
-#undef LW
-#undef LW_MASK
-#undef L_SET1
-#undef L_LOAD
-#undef L_ADD
-#undef L_SUB
-#undef L_MUL
-#undef L_MIN
-#undef L_MAX
-#undef L_AND
-#undef L_OR
-#undef L_CMPLE
-#undef L_CMPLT
-#undef L_CMPGT
-#undef L_MOVEMASK
-#undef L_ZERO
-#undef L_ONES
-#undef LUCENT_TRAVERSE
 
 #if LUCENT_CHORDS_AVX2
 #pragma GCC push_options
@@ -505,25 +484,6 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
 #define L_ONES() _mm256_castsi256_ps(_mm256_set1_epi32(-1))
 #define LUCENT_TRAVERSE traverse_avx2
 #include "chords_traverse.inc"
-#undef LV
-#undef LW
-#undef LW_MASK
-#undef L_SET1
-#undef L_LOAD
-#undef L_ADD
-#undef L_SUB
-#undef L_MUL
-#undef L_MIN
-#undef L_MAX
-#undef L_AND
-#undef L_OR
-#undef L_CMPLE
-#undef L_CMPLT
-#undef L_CMPGT
-#undef L_MOVEMASK
-#undef L_ZERO
-#undef L_ONES
-#undef LUCENT_TRAVERSE
 #pragma GCC pop_options
 #endif
 
@@ -677,36 +637,19 @@ ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& ce
                         uint64_t max_bytes) {
     const uint32_t m = uint32_t(cells.cells.size());
     const size_t channels = job.merge_media ? 1 : solids.size();
-    const uint64_t entries = packed_count(m);
-    if (channels != 0 && entries > max_bytes / 4 / channels)
-        throw Error(Status::usage, "the chord table of " + std::to_string(m) + " cells needs more than " +
-                                       std::to_string(max_bytes >> 20) + " MiB");
+    ChordTable table = chords_detail::new_table(m, channels, max_bytes);
     const ChordTracer tracer(solids, cells.grid);
     std::vector<Vec3> points(m);
     for (uint32_t i = 0; i < m; ++i) points[i] = cells.cells[i].endpoint(job.endpoints);
-    ChordTable table;
-    table.cell_count = m;
-    // One channel at a time: a temporary vector copied into each would
-    // briefly hold the table once more.
-    table.thickness.resize(channels);
-    for (std::vector<float>& t : table.thickness) t.assign(entries, 0.0f);
-    std::atomic<uint64_t> done{0};
-    // Column j holds the chords (i, j), i < j: one fan from point j.
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, m, 1), [&](const tbb::blocked_range<uint32_t>& range) {
-        std::vector<double> out;
-        for (uint32_t j = range.begin(); j != range.end(); ++j) {
-            out.resize(std::max<size_t>(size_t(j) * channels, 1));
-            tracer.fan(points[j], points.data(), j, job.merge_media, out.data());
-            const uint64_t base = packed_count(j);
-            for (uint32_t i = 0; i < j; ++i)
-                for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(out[size_t(i) * channels + c]);
-            if (job.on_progress) {
-                const uint64_t dn = done.fetch_add(j + 1) + j + 1;
-                if (j % 64 == 0) job.on_progress(double(dn) / double(entries));
-            }
-        }
+    // Column j: one fan from point j.
+    chords_detail::for_each_column(m, job, [&](uint32_t j) {
+        thread_local std::vector<double> out;
+        out.resize(std::max<size_t>(size_t(j) * channels, 1));
+        tracer.fan(points[j], points.data(), j, job.merge_media, out.data());
+        const uint64_t base = packed_count(j);
+        for (uint32_t i = 0; i < j; ++i)
+            for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(out[size_t(i) * channels + c]);
     });
-    if (job.on_progress) job.on_progress(1.0);
     return table;
 }
 

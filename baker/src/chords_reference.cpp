@@ -137,6 +137,27 @@ ReferenceChordTracer::ReferenceChordTracer(const std::vector<const Solid*>& soli
 
 ReferenceChordTracer::~ReferenceChordTracer() = default;
 
+namespace {
+
+// The total length of a union of intervals.
+double union_length(std::vector<std::pair<double, double>>& intervals) {
+    std::sort(intervals.begin(), intervals.end());
+    double sum = 0.0, a = -1.0, b = -1.0;
+    for (const auto& [x, y] : intervals) {
+        if (x > b) {
+            if (b > a) sum += b - a;
+            a = x;
+            b = y;
+        } else {
+            b = std::max(b, y);
+        }
+    }
+    if (b > a) sum += b - a;
+    return sum;
+}
+
+}  // namespace
+
 void ReferenceChordTracer::thickness(const Vec3& p, const Vec3& q, bool merged, double* out) const {
     const double len = length(sub(q, p));
     std::vector<std::pair<double, double>> all;
@@ -145,37 +166,11 @@ void ReferenceChordTracer::thickness(const Vec3& p, const Vec3& q, bool merged, 
         impl_->intervals(m, p, q, iv);
         if (merged) {
             all.insert(all.end(), iv.begin(), iv.end());
-            continue;
+        } else {
+            out[m] = union_length(iv) * len;
         }
-        std::sort(iv.begin(), iv.end());
-        double sum = 0.0, a = -1.0, b = -1.0;
-        for (const auto& [x, y] : iv) {
-            if (x > b) {
-                if (b > a) sum += b - a;
-                a = x;
-                b = y;
-            } else {
-                b = std::max(b, y);
-            }
-        }
-        if (b > a) sum += b - a;
-        out[m] = sum * len;
     }
-    if (merged) {
-        std::sort(all.begin(), all.end());
-        double sum = 0.0, a = -1.0, b = -1.0;
-        for (const auto& [x, y] : all) {
-            if (x > b) {
-                if (b > a) sum += b - a;
-                a = x;
-                b = y;
-            } else {
-                b = std::max(b, y);
-            }
-        }
-        if (b > a) sum += b - a;
-        out[0] = sum * len;
-    }
+    if (merged) out[0] = union_length(all) * len;
 }
 
 }  // namespace lucent

@@ -6,7 +6,8 @@
 // and the pieces of it lying in a face. t > 0 is decided exactly; t_end only
 // bounds the search (the sweep clips to [0, 1]). Only conservative float
 // tests depend on the width; every decision is the exact path's, so all
-// builds give the same result to the bit.
+// builds give the same result to the bit. The macros are undefined at the
+// end, ready for the next width.
 void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_t count, float t_end) const {
     const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
     const float o[3] = {float(P[0]), float(P[1]), float(P[2])};
@@ -144,3 +145,22 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     }
 }
 
+#undef LV
+#undef LW
+#undef LW_MASK
+#undef L_SET1
+#undef L_LOAD
+#undef L_ADD
+#undef L_SUB
+#undef L_MUL
+#undef L_MIN
+#undef L_MAX
+#undef L_AND
+#undef L_OR
+#undef L_CMPLE
+#undef L_CMPLT
+#undef L_CMPGT
+#undef L_MOVEMASK
+#undef L_ZERO
+#undef L_ONES
+#undef LUCENT_TRAVERSE

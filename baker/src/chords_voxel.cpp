@@ -1,14 +1,12 @@
 #include "lucent/baker/chords.hpp"
 
+#include "chords_table.hpp"
+
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/vec3.hpp"
 #include "lucent/packed.hpp"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 
 namespace lucent {
@@ -77,48 +75,28 @@ ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const Chord
     if (vox.media > 8) throw Error(Status::unsupported, "the voxel engine takes at most 8 media");
     const uint32_t m = uint32_t(cells.cells.size());
     const size_t channels = job.merge_media ? 1 : vox.media;
-    const uint64_t entries = packed_count(m);
-    if (channels != 0 && entries > max_bytes / 4 / channels)
-        throw Error(Status::usage, "the chord table of " + std::to_string(m) + " cells needs more than " +
-                                       std::to_string(max_bytes >> 20) + " MiB");
+    ChordTable table = chords_detail::new_table(m, channels, max_bytes);
     std::vector<uint8_t> bits(vox.grid.voxel_count(), 0);
     for (size_t s = 0; s < vox.media; ++s)
         for (size_t v = 0; v < bits.size(); ++v)
             if (vox.inside[s][v]) bits[v] |= uint8_t(1u << s);
-
-    ChordTable table;
-    table.cell_count = m;
-    // One channel at a time: a temporary vector copied into each would
-    // briefly hold the table once more.
-    table.thickness.resize(channels);
-    for (std::vector<float>& t : table.thickness) t.assign(entries, 0.0f);
-    std::atomic<uint64_t> done{0};
-    // Column j holds the chords (i, j), i <= j: j + 1 entries, so columns are
-    // handed out one by one (grain 1) for balance.
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, m, 1), [&](const tbb::blocked_range<uint32_t>& range) {
+    chords_detail::for_each_column(m, job, [&](uint32_t j) {
         double sums[8];
-        for (uint32_t j = range.begin(); j != range.end(); ++j) {
-            const Vec3& q = cells.cells[j].endpoint(job.endpoints);
-            const uint64_t base = packed_count(j);
-            for (uint32_t i = 0; i < j; ++i) {
-                std::fill(sums, sums + 8, 0.0);
-                walk(vox.grid, bits, cells.cells[i].endpoint(job.endpoints), q, [&](uint8_t b, double len) {
-                    if (job.merge_media) {
-                        sums[0] += len;
-                    } else {
-                        for (size_t s = 0; s < channels; ++s)
-                            if (b & (1u << s)) sums[s] += len;
-                    }
-                });
-                for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(sums[c]);
-            }
-            if (job.on_progress) {
-                const uint64_t d = done.fetch_add(j + 1) + j + 1;
-                if (j % 64 == 0) job.on_progress(double(d) / double(entries));
-            }
+        const Vec3& q = cells.cells[j].endpoint(job.endpoints);
+        const uint64_t base = packed_count(j);
+        for (uint32_t i = 0; i < j; ++i) {
+            std::fill(sums, sums + 8, 0.0);
+            walk(vox.grid, bits, cells.cells[i].endpoint(job.endpoints), q, [&](uint8_t b, double len) {
+                if (job.merge_media) {
+                    sums[0] += len;
+                } else {
+                    for (size_t s = 0; s < channels; ++s)
+                        if (b & (1u << s)) sums[s] += len;
+                }
+            });
+            for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(sums[c]);
         }
     });
-    if (job.on_progress) job.on_progress(1.0);
     return table;
 }
 

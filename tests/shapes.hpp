@@ -1,0 +1,23 @@
+// Meshes the tests build by hand.
+#pragma once
+
+#include "lucent/baker/scene.hpp"
+
+#include <cstdint>
+
+namespace lucent::test {
+
+// A closed axis-aligned box as 12 outward (or, flipped, inward) triangles.
+inline void add_box(Primitive& p, const Vec3& lo, const Vec3& hi, bool inward) {
+    const uint32_t b = uint32_t(p.positions.size());
+    for (int c = 0; c < 8; ++c) p.positions.push_back({c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]});
+    const uint32_t f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                               {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    for (const auto& t : f) {
+        p.indices.push_back(b + t[0]);
+        p.indices.push_back(b + (inward ? t[2] : t[1]));
+        p.indices.push_back(b + (inward ? t[1] : t[2]));
+    }
+}
+
+}  // namespace lucent::test

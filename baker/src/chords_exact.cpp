@@ -80,6 +80,15 @@ struct Node {
     uint32_t count;  // 0 for inner nodes
 };
 
+// The binary hierarchy collapsed to four children a node, for traversal:
+// half the levels, and the four boxes side by side in memory.
+struct WideNode {
+    float lo[3][4], hi[3][4];  // the children's boxes, by axis
+    uint32_t child[4];         // inner: a WideNode; leaf: its first triangle
+    uint32_t count[4];         // 0 for inner children, else the leaf's triangles
+    uint32_t children;
+};
+
 constexpr uint32_t leaf_size = 4;
 // Boxes grow by this many lattice steps on every side. Traversal runs in
 // float, whose rounding of a slab distance is below 2^-22 of the lattice's
@@ -235,10 +244,12 @@ struct ChordTracer::Impl {
     size_t media = 0;
     std::vector<Triangle> triangles;  // in leaf order
     std::vector<Node> nodes;
-    uint32_t max_depth = 0;  // the traversal stack needs max_depth + 2 entries
+    std::vector<WideNode> wide;  // nodes collapsed; wide[0] holds nodes[0]'s children
+    uint32_t max_depth = 0;  // the traversal stack needs 3 max_depth + 4 entries
     double box_lo[3] = {0, 0, 0}, box_hi[3] = {0, 0, 0};  // all triangles, lattice, padded
 
     void build(const std::vector<const Solid*>& solids, const Grid& grid);
+    uint32_t collapse(uint32_t binary);
     uint32_t build_node(uint32_t self, std::vector<uint32_t>& ids, std::vector<std::array<float, 3>>& centroids,
                         const std::vector<Triangle>& tris, uint32_t begin, uint32_t end, std::vector<Triangle>& out,
                         uint32_t depth);
@@ -298,10 +309,52 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
     if (tris.empty()) return;
     nodes.emplace_back();
     build_node(0, ids, centroids, tris, 0, uint32_t(tris.size()), triangles, 0);
+    if (nodes[0].count == 0) collapse(0);
     for (size_t a = 0; a < 3; ++a) {
         box_lo[a] = double(nodes[0].lo[a]);
         box_hi[a] = double(nodes[0].hi[a]);
     }
+}
+
+// The wide node of binary inner node `binary`: its children, and while there
+// are fewer than four, the inner child with the largest box replaced by its
+// two (a fixed rule, so the tree is deterministic).
+uint32_t ChordTracer::Impl::collapse(uint32_t binary) {
+    const uint32_t self = uint32_t(wide.size());
+    wide.emplace_back();
+    uint32_t kids[4] = {nodes[binary].first, nodes[binary].first + 1, 0, 0};
+    uint32_t n = 2;
+    auto area = [&](uint32_t b) {
+        const Node& x = nodes[b];
+        const double dx = double(x.hi[0]) - x.lo[0], dy = double(x.hi[1]) - x.lo[1], dz = double(x.hi[2]) - x.lo[2];
+        return dx * dy + dy * dz + dz * dx;
+    };
+    while (n < 4) {
+        int pick = -1;
+        for (uint32_t k = 0; k < n; ++k)
+            if (nodes[kids[k]].count == 0 && (pick < 0 || area(kids[k]) > area(kids[size_t(pick)]))) pick = int(k);
+        if (pick < 0) break;
+        const uint32_t b = kids[size_t(pick)];
+        kids[size_t(pick)] = nodes[b].first;
+        kids[n++] = nodes[b].first + 1;
+    }
+    for (uint32_t k = 0; k < n; ++k) {
+        const Node& x = nodes[kids[k]];
+        for (size_t a = 0; a < 3; ++a) {
+            wide[self].lo[a][k] = x.lo[a];
+            wide[self].hi[a][k] = x.hi[a];
+        }
+        if (x.count == 0) {
+            const uint32_t c = collapse(kids[k]);  // may move wide: index again below
+            wide[self].child[k] = c;
+            wide[self].count[k] = 0;
+        } else {
+            wide[self].child[k] = x.first;
+            wide[self].count[k] = x.count;
+        }
+    }
+    wide[self].children = n;
+    return self;
 }
 
 // Builds the subtree of ids[begin, end) into nodes[self] (already

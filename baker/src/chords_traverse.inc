@@ -27,15 +27,15 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     const size_t used_groups = (count + LW - 1) / LW;
     const LV t_lo = L_SET1(-margin), t_hi = L_SET1(t_end + margin);
     // Depth-first: at most one pending sibling per level.
-    if (s.stack.size() < max_depth + 2) s.stack.resize(max_depth + 2);
+    if (s.stack.size() < 3 * max_depth + 8) s.stack.resize(3 * max_depth + 8);
     StackEntry* stack = s.stack.data();
     size_t top = 0;
     // The rays of `in` whose chord meets the node's box.
-    auto box_mask = [&](const Node& node, uint32_t in) {
+    auto box_mask = [&](float x0, float y0, float z0, float x1, float y1, float z1, uint32_t in) {
         uint32_t mask = 0;
-        const LV lx = L_SET1(node.lo[0] - o[0]), hx = L_SET1(node.hi[0] - o[0]);
-        const LV ly = L_SET1(node.lo[1] - o[1]), hy = L_SET1(node.hi[1] - o[1]);
-        const LV lz = L_SET1(node.lo[2] - o[2]), hz = L_SET1(node.hi[2] - o[2]);
+        const LV lx = L_SET1(x0 - o[0]), hx = L_SET1(x1 - o[0]);
+        const LV ly = L_SET1(y0 - o[1]), hy = L_SET1(y1 - o[1]);
+        const LV lz = L_SET1(z0 - o[2]), hz = L_SET1(z1 - o[2]);
         for (size_t g = 0; g < used_groups; ++g) {
             if (((in >> (g * LW)) & LW_MASK) == 0) continue;
             const LV ix = L_LOAD(inv[0] + g * LW), iy = L_LOAD(inv[1] + g * LW),
@@ -51,21 +51,9 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         }
         return mask & in;
     };
-    // Entries on the stack carry the rays already known to meet their box.
-    const uint32_t root = box_mask(nodes[0], all);
-    if (root != 0) stack[top++] = StackEntry{0, root};
-    while (top > 0) {
-        const StackEntry entry = stack[--top];
-        const Node& node = nodes[entry.node];
-        const uint32_t mask = entry.mask;
-        if (node.count == 0) {
-            const uint32_t right = box_mask(nodes[node.first + 1], mask);
-            if (right != 0) stack[top++] = StackEntry{node.first + 1, right};
-            const uint32_t left = box_mask(nodes[node.first], mask);
-            if (left != 0) stack[top++] = StackEntry{node.first, left};
-            continue;
-        }
-        for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+    // The triangles [first, first + count) against the rays of mask.
+    auto leaf = [&](uint32_t first, uint32_t count_in_leaf, uint32_t mask) {
+        for (uint32_t k = first; k < first + count_in_leaf; ++k) {
             const Triangle& tri = triangles[k];
             // What the rays share: the vertices relative to the origin and
             // the edges' cross products with them.
@@ -140,6 +128,30 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
                 if (!plane.after_start(tri, V, ray, t)) continue;
                 if (t > double(t_end)) continue;
                 ray.crossings.push_back(LineCrossing{t, int16_t(-side0), tri.medium});
+            }
+        }
+    };
+    // The binary root's box, then the 4-wide nodes; entries on the stack
+    // carry the rays already known to meet their node's box.
+    const Node& root = nodes[0];
+    const uint32_t root_mask = box_mask(root.lo[0], root.lo[1], root.lo[2], root.hi[0], root.hi[1], root.hi[2], all);
+    if (root_mask == 0) return;
+    if (root.count != 0) {
+        leaf(root.first, root.count, root_mask);
+        return;
+    }
+    stack[top++] = StackEntry{0, root_mask};
+    while (top > 0) {
+        const StackEntry entry = stack[--top];
+        const WideNode& node = wide[entry.node];
+        for (uint32_t c = 0; c < node.children; ++c) {
+            const uint32_t mask = box_mask(node.lo[0][c], node.lo[1][c], node.lo[2][c], node.hi[0][c], node.hi[1][c],
+                                           node.hi[2][c], entry.mask);
+            if (mask == 0) continue;
+            if (node.count[c] == 0) {
+                stack[top++] = StackEntry{node.child[c], mask};
+            } else {
+                leaf(node.child[c], node.count[c], mask);
             }
         }
     }

@@ -25,7 +25,6 @@
 #include "bench_util.hpp"
 
 #include <embree3/rtcore.h>
-#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -155,9 +154,6 @@ int main(int argc, char** argv) {
     std::printf("bench_chords: one thread unless stated; median of %d runs; chords = every 16th column of the table\n", runs);
     std::printf("%-12s %4s %6s %9s | %9s %9s %9s | %7s %7s\n", "scene", "N", "M", "chords", "lucent/s", "embree/s",
                 "cgal/s", "x embree", "x cgal");
-    struct Bake {
-        double seconds, rss;
-    };
     std::vector<std::string> bake_lines;
     for (const Scene& sc : scenes) {
         const lucent::Scene scene = lucent::load_scene(dir + "/" + sc.name + ".glb");
@@ -184,15 +180,13 @@ int main(int argc, char** argv) {
         std::vector<double> out(size_t(m) * media);
         std::vector<double> t_fast, t_embree;
         {
-            tbb::task_arena one(1);
+            // fan() runs on the calling thread: one thread, as Embree's device.
             for (int run = 0; run < runs; ++run) {
-                one.execute([&] {
-                    auto t0 = Clock::now();
-                    for (uint32_t j : columns) tracer.fan(points[j], points.data(), j, false, out.data());
-                    t_fast.push_back(seconds_since(t0));
-                });
-                std::vector<Hit> h;
                 auto t0 = Clock::now();
+                for (uint32_t j : columns) tracer.fan(points[j], points.data(), j, false, out.data());
+                t_fast.push_back(seconds_since(t0));
+                std::vector<Hit> h;
+                t0 = Clock::now();
                 for (uint32_t j : columns) embree.fan(points[j], points.data(), j, top, out.data(), h);
                 t_embree.push_back(seconds_since(t0));
             }

@@ -16,7 +16,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <random>
 #include <string>
 #include <utility>
@@ -27,9 +26,8 @@ namespace {
 // The stored table against the CGAL reference engine on a fixed sample of
 // chords: what the bake's choices (engine, resolution, bits) cost in
 // accuracy, in mesh units, as the report states it.
-nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints, bool merged, const LutContent& lut,
-                                       double tolerance) {
-    const ReferenceChordTracer reference(r.solid_ptrs, tolerance);
+nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints, bool merged, const LutContent& lut) {
+    const ReferenceChordTracer reference(r.solid_ptrs, chord_surface_tolerance(r.cells.grid));
     const auto& cells = r.cells.cells;
     const size_t m = cells.size(), channels = lut.channels.size();
     std::mt19937_64 rng(20261214);
@@ -98,7 +96,6 @@ int run_bake(const Args& args) {
         table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, chords_job)
                                      : voxel_chords(r.voxels, r.cells, chords_job);
     }
-    const double tolerance = chord_surface_tolerance(r.cells.grid);
     timer.stage("lut");
     std::vector<std::string> names;
     if (chords_job.merge_media) {
@@ -112,7 +109,7 @@ int run_bake(const Args& args) {
     nlohmann::ordered_json accuracy;
     if (!report_path.empty()) {
         timer.stage("accuracy");
-        accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut, tolerance);
+        accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut);
     }
     timer.stage("done");
     const uint64_t values = packed_count(uint32_t(lut.cells.size())) * lut.channels.size();

@@ -1,9 +1,9 @@
 // lucent export: a baked table written in other formats, for inspection.
 #include "args.hpp"
+#include "common.hpp"
 
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/exr.hpp"
-#include "lucent/baker/lut.hpp"
 #include "lucent/lut.hpp"
 
 #include <cstdio>
@@ -15,10 +15,7 @@ namespace {
 int run_export(const Args& args) {
     const std::string in = args.positional[0];
     if (!args.has("lut-exr")) throw Error(Status::usage, "nothing to export: give --lut-exr OUT.exr");
-    const std::string ext = in.size() >= 5 ? in.substr(in.size() - 5) : "";
-    if (ext == ".gltf" || (in.size() >= 4 && in.substr(in.size() - 4) == ".glb"))
-        throw Error(Status::unsupported, "'" + in + "': reading baked glTF lands with issue 6; export the .tlut");
-    const std::vector<uint8_t> bytes = read_file_bytes(in);
+    const std::vector<uint8_t> bytes = read_table_file(in);
     Lut lut;
     const LutResult result = lut_load(bytes.data(), bytes.size(), lut);
     if (result != LutResult::ok)

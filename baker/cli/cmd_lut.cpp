@@ -1,6 +1,7 @@
 // lucent validate / inspect: reading .tlut files with the runtime's reader,
 // the same code an engine uses (lucent/lut.hpp).
 #include "args.hpp"
+#include "common.hpp"
 
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/lut.hpp"
@@ -14,23 +15,6 @@
 
 namespace lucent::cli {
 namespace {
-
-std::string extension_of(const std::string& path) {
-    const size_t dot = path.find_last_of('.');
-    const size_t slash = path.find_last_of('/');
-    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
-    std::string ext = path.substr(dot + 1);
-    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    return ext;
-}
-
-// The file's bytes; baked glTF is refused until the glTF output exists.
-std::vector<uint8_t> read_table_file(const std::string& path) {
-    const std::string ext = extension_of(path);
-    if (ext == "glb" || ext == "gltf")
-        throw Error(Status::unsupported, path + ": reading the table of a baked glTF lands with the glTF extension (issue 6); give the .tlut");
-    return read_file_bytes(path);
-}
 
 void throw_invalid(const std::string& path, LutResult r, const char* step) {
     throw Error(Status::invalid_input, path + ": invalid .tlut: " + lut_result_name(r) + " (" + step + ")");

@@ -2,6 +2,8 @@
 
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/grid.hpp"
+#include "lucent/baker/load.hpp"
+#include "lucent/baker/lut.hpp"
 
 #include <cstdio>
 #include <cstring>
@@ -25,6 +27,13 @@ Endpoints endpoints_from(const Args& args) {
     if (endpoints == "surface") return Endpoints::surface;
     if (endpoints == "center" || endpoints == "centre") return Endpoints::centre;
     throw Error(Status::usage, "--endpoints must be surface or center, not '" + endpoints + "'");
+}
+
+std::vector<uint8_t> read_table_file(const std::string& path) {
+    const std::string ext = file_extension(path);
+    if (ext == "glb" || ext == "gltf")
+        throw Error(Status::unsupported, path + ": reading the table of a baked glTF lands with the glTF extension (issue 6); give the .tlut");
+    return read_file_bytes(path);
 }
 
 std::unique_ptr<tbb::global_control> thread_limit_from(const Args& args) {

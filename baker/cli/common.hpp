@@ -10,6 +10,7 @@
 #include <tbb/global_control.h>
 
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,6 +22,10 @@ CellsJob cells_job_from(const Args& args);
 
 // --endpoints surface|center (default surface).
 Endpoints endpoints_from(const Args& args);
+
+// The bytes of a table file. Baked glTF is refused (Error(Status::unsupported))
+// until the glTF output exists.
+std::vector<uint8_t> read_table_file(const std::string& path);
 
 // --threads K: limits TBB while the returned object lives (null: all cores).
 std::unique_ptr<tbb::global_control> thread_limit_from(const Args& args);

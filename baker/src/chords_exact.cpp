@@ -95,6 +95,13 @@ constexpr uint32_t leaf_size = 4;
 // size (256 steps); a generous margin keeps it conservative.
 constexpr float box_margin = 8192.0f;
 
+// Half the surface area of a box: the cost the SAH build and the collapse
+// to wide nodes weigh boxes by.
+double half_area(const float lo[3], const float hi[3]) {
+    const double x = double(hi[0]) - lo[0], y = double(hi[1]) - lo[1], z = double(hi[2]) - lo[2];
+    return x * y + y * z + z * x;
+}
+
 int sign_of(i128 v) { return (v > 0) - (v < 0); }
 int sign_of(int64_t v) { return (v > 0) - (v < 0); }
 
@@ -142,6 +149,19 @@ struct Ray {
     double dabs[3];
     std::vector<LineCrossing> crossings;
     std::vector<Interval> on_face;  // pieces of the chord lying in a face
+
+    // Ready for a traversal along d, with nothing found yet.
+    void aim(int64_t x, int64_t y, int64_t z) {
+        d[0] = x;
+        d[1] = y;
+        d[2] = z;
+        for (size_t a = 0; a < 3; ++a) {
+            df[a] = double(d[a]);
+            dabs[a] = std::fabs(df[a]);
+        }
+        crossings.clear();
+        on_face.clear();
+    }
 };
 
 // The part of the line p + t d, t in [0, 1], over the triangle, when the line
@@ -245,8 +265,7 @@ struct ChordTracer::Impl {
     std::vector<Triangle> triangles;  // in leaf order
     std::vector<Node> nodes;
     std::vector<WideNode> wide;  // nodes collapsed; wide[0] holds nodes[0]'s children
-    uint32_t max_depth = 0;  // the traversal stack needs 3 max_depth + 4 entries
-    double box_lo[3] = {0, 0, 0}, box_hi[3] = {0, 0, 0};  // all triangles, lattice, padded
+    uint32_t max_depth = 0;  // the traversal stack needs at most 3 max_depth + 1 entries
 
     void build(const std::vector<const Solid*>& solids, const Grid& grid);
     uint32_t collapse(uint32_t binary);
@@ -254,15 +273,14 @@ struct ChordTracer::Impl {
                         const std::vector<Triangle>& tris, uint32_t begin, uint32_t end, std::vector<Triangle>& out,
                         uint32_t depth);
     bool use_avx2 = false;  // the CPU has AVX2: traverse_avx2()
-    void traverse(const int64_t P[3], FanScratch& s, size_t count, float t_end) const;
-    void traverse_baseline(const int64_t P[3], FanScratch& s, size_t count, float t_end) const;
+    void traverse(const int64_t P[3], FanScratch& s, size_t count) const;
+    void traverse_baseline(const int64_t P[3], FanScratch& s, size_t count) const;
 #if LUCENT_CHORDS_AVX2
-    void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count, float t_end) const;
+    void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count) const;
 #endif
     void start_winding(const int64_t P[3], FanScratch& s) const;
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, FanScratch& s) const;
-    void sweep(LineCrossing* crossings, size_t n, std::vector<Interval>& on_face, bool merged, double chord_length,
-               double* result, FanScratch& s) const;
+    void sweep(Ray& ray, bool merged, double chord_length, double* result, FanScratch& s) const;
 };
 
 void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Grid& grid) {
@@ -310,10 +328,6 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
     nodes.emplace_back();
     build_node(0, ids, centroids, tris, 0, uint32_t(tris.size()), triangles, 0);
     if (nodes[0].count == 0) collapse(0);
-    for (size_t a = 0; a < 3; ++a) {
-        box_lo[a] = double(nodes[0].lo[a]);
-        box_hi[a] = double(nodes[0].hi[a]);
-    }
 }
 
 // The wide node of binary inner node `binary`: its children, and while there
@@ -324,11 +338,7 @@ uint32_t ChordTracer::Impl::collapse(uint32_t binary) {
     wide.emplace_back();
     uint32_t kids[4] = {nodes[binary].first, nodes[binary].first + 1, 0, 0};
     uint32_t n = 2;
-    auto area = [&](uint32_t b) {
-        const Node& x = nodes[b];
-        const double dx = double(x.hi[0]) - x.lo[0], dy = double(x.hi[1]) - x.lo[1], dz = double(x.hi[2]) - x.lo[2];
-        return dx * dy + dy * dz + dz * dx;
-    };
+    auto area = [&](uint32_t b) { return half_area(nodes[b].lo, nodes[b].hi); };
     while (n < 4) {
         int pick = -1;
         for (uint32_t k = 0; k < n; ++k)
@@ -394,10 +404,6 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
         const int b = int(float(bins) * (centroids[id][axis] - clo[axis]) / extent);
         return std::clamp(b, 0, bins - 1);
     };
-    auto area = [](const float* l, const float* h) {
-        const double x = double(h[0]) - l[0], y = double(h[1]) - l[1], z = double(h[2]) - l[2];
-        return x * y + y * z + z * x;
-    };
     double best = INFINITY;
     int best_axis = -1, best_split = -1;
     for (int axis = 0; axis < 3; ++axis) {
@@ -428,7 +434,7 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
                 l[a] = std::min(l[a], blo[b][a]);
                 h[a] = std::max(h[a], bhi[b][a]);
             }
-            left_cost[b] = c ? area(l, h) * c : 0.0;
+            left_cost[b] = c ? half_area(l, h) * c : 0.0;
         }
         for (size_t a = 0; a < 3; ++a) {
             l[a] = INFINITY;
@@ -441,7 +447,7 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
                 l[a] = std::min(l[a], blo[b][a]);
                 h[a] = std::max(h[a], bhi[b][a]);
             }
-            const double cost = left_cost[b - 1] + (c ? area(l, h) * c : 0.0);
+            const double cost = left_cost[b - 1] + (c ? half_area(l, h) * c : 0.0);
             if (c < n && c > 0 && cost < best) {
                 best = cost;
                 best_axis = axis;
@@ -540,33 +546,25 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
 #pragma GCC pop_options
 #endif
 
-void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count, float t_end) const {
+void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count) const {
 #if LUCENT_CHORDS_AVX2
     if (use_avx2) {
-        traverse_avx2(P, s, count, t_end);
+        traverse_avx2(P, s, count);
         return;
     }
 #endif
-    traverse_baseline(P, s, count, t_end);
+    traverse_baseline(P, s, count);
 }
 
 // The winding number of each medium at the (shifted) origin P: minus the
-// sum of the crossings of a ray from P to past the triangles' box.
+// sum of the crossings of a ray from P to past every triangle.
 void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s) const {
     Ray& ray = s.rays[0];
-    ray.crossings.clear();
-    ray.on_face.clear();
-    // Straight up to the lattice's top face, which lies past the box.
-    ray.d[0] = 0;
-    ray.d[1] = 0;
-    ray.d[2] = int64_t(lattice_half) - P[2];
-    for (size_t a = 0; a < 3; ++a) {
-        ray.df[a] = double(ray.d[a]);
-        ray.dabs[a] = std::fabs(ray.df[a]);
-    }
+    // Straight up to the lattice's top face, past every triangle.
+    ray.aim(0, 0, int64_t(lattice_half) - P[2]);
     s.start_winding.assign(media, 0);
     if (ray.d[2] <= 0 || triangles.empty()) return;
-    traverse(P, s, 1, 1.0f);
+    traverse(P, s, 1);
     for (const LineCrossing& c : ray.crossings) s.start_winding[c.medium] -= c.delta;
 }
 
@@ -582,21 +580,14 @@ void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t coun
         const size_t n = std::min(packet, count - first);
         for (size_t r = 0; r < n; ++r) {
             const auto Q = lattice.snap(targets[first + r]);
-            for (size_t a = 0; a < 3; ++a) {
-                s.rays[r].d[a] = Q[a] - P[a];
-                s.rays[r].df[a] = double(s.rays[r].d[a]);
-                s.rays[r].dabs[a] = std::fabs(s.rays[r].df[a]);
-            }
-            s.rays[r].crossings.clear();
-            s.rays[r].on_face.clear();
+            s.rays[r].aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2]);
         }
-        traverse(P, s, n, 1.0f);
+        traverse(P, s, n);
         for (size_t r = 0; r < n; ++r) {
             Ray& ray = s.rays[r];
             if (ray.d[0] == 0 && ray.d[1] == 0 && ray.d[2] == 0) continue;
             const size_t target = first + r;
-            sweep(ray.crossings.data(), ray.crossings.size(), ray.on_face, merged,
-                  length(sub(targets[target], origin)), out + target * outputs, s);
+            sweep(ray, merged, length(sub(targets[target], origin)), out + target * outputs, s);
         }
     }
 }
@@ -605,10 +596,11 @@ void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t coun
 // in faces: the crossings sorted (by t, then medium and sign, a total order,
 // so the sums do not depend on the order they were found in), then swept
 // from the start's winding numbers.
-void ChordTracer::Impl::sweep(LineCrossing* crossings, size_t n, std::vector<Interval>& on_face, bool merged,
-                              double chord_length, double* result, FanScratch& s) const {
+void ChordTracer::Impl::sweep(Ray& ray, bool merged, double chord_length, double* result, FanScratch& s) const {
     const size_t outputs = merged ? 1 : media;
-    std::sort(crossings, crossings + n, [](const LineCrossing& a, const LineCrossing& b) {
+    std::vector<LineCrossing>& crossings = ray.crossings;
+    const std::vector<Interval>& on_face = ray.on_face;
+    std::sort(crossings.begin(), crossings.end(), [](const LineCrossing& a, const LineCrossing& b) {
         if (a.t != b.t) return a.t < b.t;
         if (a.medium != b.medium) return a.medium < b.medium;
         return a.delta < b.delta;
@@ -628,8 +620,7 @@ void ChordTracer::Impl::sweep(LineCrossing* crossings, size_t n, std::vector<Int
         }
     };
     double prev = 0.0;
-    for (size_t k = 0; k < n; ++k) {
-        const LineCrossing& c = crossings[k];
+    for (const LineCrossing& c : crossings) {
         emit(prev, c.t);
         int& w = s.winding[c.medium];
         const bool was = w != 0;
@@ -673,7 +664,6 @@ ChordTracer::ChordTracer(const std::vector<const Solid*>& solids, const Grid& gr
 }
 ChordTracer::~ChordTracer() = default;
 size_t ChordTracer::media() const { return impl_->media; }
-size_t ChordTracer::triangle_count() const { return impl_->triangles.size(); }
 double ChordTracer::surface_tolerance() const { return surface_steps / impl_->lattice.scale; }
 double chord_surface_tolerance(const Grid& grid) { return surface_steps / Lattice(grid).scale; }
 

@@ -2,13 +2,13 @@
 // once per vector width: LV is a vector of LW floats, the L_* macros its
 // operations (SSE2, AVX2, or a single float), LUCENT_TRAVERSE the function's
 // name. It collects, for each of the first `count` rays of s (all from P),
-// the crossings of its chord P + t d (t in (0, t_end]) by the shifted line,
-// and the pieces of it lying in a face. t > 0 is decided exactly; t_end only
+// the crossings of its chord P + t d (t in (0, 1]) by the shifted line, and
+// the pieces of it lying in a face. t > 0 is decided exactly; the end only
 // bounds the search (the sweep clips to [0, 1]). Only conservative float
 // tests depend on the width; every decision is the exact path's, so all
 // builds give the same result to the bit. The macros are undefined at the
 // end, ready for the next width.
-void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_t count, float t_end) const {
+void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_t count) const {
     const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
     const float o[3] = {float(P[0]), float(P[1]), float(P[2])};
     alignas(32) float inv[3][packet];
@@ -25,7 +25,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;
     const double tolerance = surface_steps;
     const size_t used_groups = (count + LW - 1) / LW;
-    const LV t_lo = L_SET1(-margin), t_hi = L_SET1(t_end + margin);
+    const LV t_lo = L_SET1(-margin), t_hi = L_SET1(1.0f + margin);
     // Depth-first: at most one pending sibling per level.
     if (s.stack.size() < 3 * max_depth + 8) s.stack.resize(3 * max_depth + 8);
     StackEntry* stack = s.stack.data();
@@ -126,7 +126,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
                 if (side0 == 0 && !exact_sides(d, V, X, side0)) continue;
                 double t;
                 if (!plane.after_start(tri, V, ray, t)) continue;
-                if (t > double(t_end)) continue;
+                if (t > 1.0) continue;
                 ray.crossings.push_back(LineCrossing{t, int16_t(-side0), tri.medium});
             }
         }

@@ -3,6 +3,7 @@
 
 #include "lucent/baker/error.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <string>
@@ -63,6 +64,15 @@ void validate_scene(const Scene& scene) {
 }
 
 }  // namespace detail
+
+std::string file_extension(const std::string& path) {
+    const size_t slash = path.find_last_of('/');
+    const size_t dot = path.find_last_of('.');
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+    std::string ext = path.substr(dot + 1);
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
 
 bool is_supported_format(const std::string& extension) {
     const std::string e = detail::lower_ascii(extension);

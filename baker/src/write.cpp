@@ -1,6 +1,8 @@
 // Scene writers: glTF through tinygltf, the simple mesh formats by hand.
 #include "lucent/baker/write.hpp"
 
+#include "lucent/baker/load.hpp"
+
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/vec3.hpp"
 #include "lucent/version.hpp"
@@ -15,15 +17,6 @@
 
 namespace lucent {
 namespace {
-
-std::string extension_of(const std::string& path) {
-    const size_t slash = path.find_last_of('/');
-    const size_t dot = path.find_last_of('.');
-    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
-    std::string e = path.substr(dot + 1);
-    for (char& c : e) c = char(std::tolower((unsigned char)c));
-    return e;
-}
 
 template <typename T>
 void append(std::vector<unsigned char>& buf, const T& v) {
@@ -268,7 +261,7 @@ void write_text_mesh(const Scene& scene, const std::string& path, const std::str
 }  // namespace
 
 void write_scene(const Scene& scene, const std::string& path, const WriteOptions& options) {
-    const std::string ext = extension_of(path);
+    const std::string ext = file_extension(path);
     if (ext == "glb" || ext == "gltf") {
         tinygltf::Model model = to_gltf_model(scene);
         const bool binary = ext == "glb";

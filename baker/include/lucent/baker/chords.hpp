@@ -103,7 +103,6 @@ public:
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out) const;
     // The distance within which a chord counts as lying in a face's plane.
     double surface_tolerance() const;
-    size_t triangle_count() const;
 
 private:
     struct Impl;

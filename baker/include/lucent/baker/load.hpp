@@ -46,6 +46,10 @@ Scene load_scene_from_memory(const uint8_t* data, size_t size, const std::string
                              const std::string& base_dir = "",
                              const LoadOptions& options = {});
 
+// The extension of path's file name, lower-cased, without the dot; empty
+// when the name has none. What the readers and writers dispatch on.
+std::string file_extension(const std::string& path);
+
 // True when load_scene accepts files with this extension (no dot).
 bool is_supported_format(const std::string& extension);
 

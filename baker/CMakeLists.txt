@@ -17,6 +17,8 @@ add_library(lucent_baker STATIC
   src/scene.cpp
   src/load.cpp
   src/load_gltf.cpp
+  src/gltf_container.cpp
+  src/gltf_bake.cpp
   src/load_openmesh.cpp
   src/solids.cpp
   src/check.cpp

@@ -5,18 +5,19 @@
 set -eu
 
 # Build and library dependencies (OpenEXR for `lucent export`), then
-# test and benchmark tools: python3 runs the .tlut conformance runner; zstd
-# and libdeflate are the codec benchmark's baselines, Embree the chords
-# benchmark's.
+# test and benchmark tools: python3 runs the .tlut conformance runner and
+# python3-jsonschema a JSON Schema check; libcgal-demo holds the CGAL mesh
+# corpus (data.tar.gz) the corpus tests read; zstd and libdeflate are the codec
+# benchmark's baselines, Embree the chords benchmark's.
 PACKAGES="
   cmake make g++ pkg-config ca-certificates
-  libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
+  libcgal-dev libcgal-demo libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
   libopenmesh-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev libstb-dev
   libopenvdb-dev libboost-iostreams-dev libtbb-dev libopenexr-dev
-  catch2 python3
+  catch2 python3 python3-jsonschema
   libzstd-dev libdeflate-dev libembree-dev
 "
-# Node.js runs the glTF validator; any install that provides node and npm will do.
+# Node.js runs the pinned tools in tools/node; any install that provides node and npm will do.
 command -v node >/dev/null 2>&1 || PACKAGES="$PACKAGES nodejs"
 command -v npm >/dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
@@ -43,14 +44,15 @@ else
   echo "install-deps: Debian packages present"
 fi
 
-# Khronos glTF-Validator, pinned in tools/gltf-validator/package-lock.json.
+# Node tools (glTF-Validator, glTF-Transform CLI, draco3d), pinned in
+# tools/node/package-lock.json.
 root=$(cd "$(dirname "$0")/.." && pwd)
-tool="$root/tools/gltf-validator"
+tool="$root/tools/node"
 stamp="$tool/node_modules/.lucent-stamp"
 if [ ! -f "$stamp" ] || ! cmp -s "$tool/package-lock.json" "$stamp"; then
-  echo "install-deps: installing gltf-validator (npm ci)"
+  echo "install-deps: installing Node tools in tools/node (npm ci)"
   (cd "$tool" && npm ci --no-audit --no-fund --loglevel=error)
   cp "$tool/package-lock.json" "$stamp"
 else
-  echo "install-deps: gltf-validator present"
+  echo "install-deps: Node tools present"
 fi

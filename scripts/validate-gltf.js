@@ -1,5 +1,5 @@
 #!/usr/bin/env node
-// Runs Khronos' glTF-Validator (the pinned npm package in tools/gltf-validator)
+// Runs Khronos' glTF-Validator (the pinned npm package in tools/node)
 // over the files given and fails when any has an error, or a warning that is
 // not in the allow list. Used by the CTest case "gltf_validator.*".
 //
@@ -8,7 +8,7 @@
 const fs = require('fs');
 const path = require('path');
 
-const validatorDir = path.join(__dirname, '..', 'tools', 'gltf-validator', 'node_modules', 'gltf-validator');
+const validatorDir = path.join(__dirname, '..', 'tools', 'node', 'node_modules', 'gltf-validator');
 let validator;
 try {
   validator = require(validatorDir);

@@ -27,8 +27,9 @@ file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/work")
 catch_discover_tests(lucent_tests WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}" EXTRA_ARGS --warn NoTests
                      PROPERTIES TIMEOUT 300)
 
-# Khronos glTF-Validator (npm, pinned in tools/gltf-validator) on the samples.
+# Khronos glTF-Validator (npm, pinned in tools/node) on the samples.
 find_program(LUCENT_NODE node)
+find_program(LUCENT_PYTHON python3)
 if(LUCENT_NODE)
   add_test(NAME gltf_validator.samples
            COMMAND "${LUCENT_NODE}" "${PROJECT_SOURCE_DIR}/scripts/validate-gltf.js"
@@ -39,6 +40,26 @@ else()
   add_test(NAME gltf_validator.samples COMMAND "${CMAKE_COMMAND}" -E false)
   message(WARNING "node not found: gltf_validator.samples will fail; run scripts/install-deps.sh")
 endif()
+
+# Baked glTF through every independent tool (tests/gltf/bake_and_check.sh):
+# the samples, the preservation fixture, and two CGAL corpus meshes (OFF
+# input, converted), each plain and with --draco.
+set(_bake_check sh "${CMAKE_CURRENT_SOURCE_DIR}/gltf/bake_and_check.sh" "$<TARGET_FILE:lucent>"
+    "${PROJECT_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/work/gltf-checks")
+foreach(_sample cube-cavity torus bottle)
+  add_test(NAME gltf_bake.${_sample} COMMAND ${_bake_check} ${_sample} "${PROJECT_SOURCE_DIR}/samples/${_sample}.glb" --resolution 24)
+endforeach()
+add_test(NAME gltf_bake.preserve COMMAND ${_bake_check} preserve "${CMAKE_CURRENT_SOURCE_DIR}/data/gltf/preserve/scene.gltf" --resolution 16)
+set(_cgal_tarball "/usr/share/doc/libcgal-dev/data.tar.gz")
+foreach(_mesh cactus anchor)
+  add_test(NAME gltf_bake.corpus_${_mesh}
+           COMMAND sh -c "mkdir -p \"$1\" && tar xzf ${_cgal_tarball} -C \"$1\" data/meshes/${_mesh}.off && shift && exec \"$@\""
+                   sh "${CMAKE_CURRENT_BINARY_DIR}/work/gltf-corpus-${_mesh}" ${_bake_check} corpus-${_mesh}
+                   "${CMAKE_CURRENT_BINARY_DIR}/work/gltf-corpus-${_mesh}/data/meshes/${_mesh}.off" --resolution 24)
+endforeach()
+add_test(NAME gltf_schema.self_test COMMAND "${LUCENT_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/gltf/check_extension.py" --self-test)
+set_tests_properties(gltf_bake.cube-cavity gltf_bake.torus gltf_bake.bottle gltf_bake.preserve gltf_bake.corpus_cactus
+                     gltf_bake.corpus_anchor PROPERTIES TIMEOUT 300)
 
 # Bad inputs: one file per class with its expected exit code and message.
 file(READ "${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.json" _bad_json)

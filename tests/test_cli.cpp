@@ -266,7 +266,7 @@ TEST_CASE("lucent validate and inspect refuse bad tables with the spec's error n
     CHECK(missing.exit_code == 2);
     CHECK(run_cli("inspect '" + vectors + "bad_identifier.tlut'").exit_code == 3);
     CHECK(run_cli("inspect '" + vectors + "valid_prans8_smooth.tlut'").exit_code == 0);
-    CHECK(run_cli("validate '" + samples + "bottle.glb'").exit_code == 5);  // baked glTF: issue 6
+    CHECK(run_cli("validate '" + samples + "bottle.glb'").exit_code == 3);  // glTF without EXT_mesh_thickness_lut
     const Run bad_bits = run_cli("bake '" + samples + "bottle.glb' -o x.tlut --bits 12");
     CHECK(bad_bits.exit_code == 1);
     CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --thickness fuzzy").exit_code == 1);
@@ -310,4 +310,36 @@ TEST_CASE("lucent bake -r writes a report, the same bytes for any thread count, 
     CHECK(slurp(exr).substr(0, 4) == std::string("\x76\x2f\x31\x01", 4));  // the OpenEXR magic
     CHECK(run_cli("export '" + a + "'").exit_code == 1);
     CHECK(run_cli("export '" + work + "-missing.tlut' --lut-exr '" + exr + "'").exit_code == 2);
+}
+
+TEST_CASE("lucent bake writes baked glTF that validate, inspect and export read", "[cli]") {
+    const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-baked";
+    const std::string glb = work + ".glb", gltf = work + ".gltf", sidecar = work + "-table.tlut", exr = work + ".exr";
+    const std::string report = work + "-report.json";
+    REQUIRE(run_cli("bake '" + samples + "bottle.glb' -o '" + glb + "' --resolution 14 -r '" + report + "'").exit_code == 0);
+    const Run v = run_cli("validate '" + glb + "'");
+    CHECK(v.exit_code == 0);
+    CHECK(v.out.find("table 0: valid .tlut") != std::string::npos);
+    const Run inspect = run_cli("inspect '" + glb + "' --json");
+    REQUIRE(inspect.exit_code == 0);
+    const nlohmann::json j = nlohmann::json::parse(inspect.out);
+    REQUIRE(j["tables"].size() == 1);
+    CHECK(j["tables"][0]["channels"] == 2);
+    CHECK(j["tables"][0]["primitives"][0]["vertices"] == 11668);
+    CHECK(j["tables"][0]["primitives"][0]["vertices_with_cell"].get<int>() > 0);
+    CHECK(run_cli("export '" + glb + "' --lut-exr '" + exr + "'").exit_code == 0);
+    CHECK(run_cli("export '" + glb + "' --lut-exr '" + exr + "' --table 1").exit_code == 1);
+
+    REQUIRE(run_cli("bake '" + samples + "bottle.glb' -o '" + gltf + "' --resolution 14 --tlut '" + sidecar + "' --draco").exit_code == 0);
+    CHECK(run_cli("validate '" + gltf + "'").exit_code == 0);
+    std::FILE* f = std::fopen(sidecar.c_str(), "rb");
+    CHECK(f != nullptr);
+    if (f) std::fclose(f);
+    CHECK(run_cli("validate '" + sidecar + "'").exit_code == 0);
+
+    CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --tlut y.tlut").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --draco").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.obj").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "bottle.glb' -o '" + gltf + "' --tlut /tmp/elsewhere.tlut --resolution 8").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "bottle.glb' -o /nonexistent/dir/x.glb --resolution 8").exit_code == 2);
 }

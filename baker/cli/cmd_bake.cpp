@@ -4,6 +4,7 @@
 
 #include "lucent/baker/chords.hpp"
 #include "lucent/baker/error.hpp"
+#include "lucent/baker/gltf_bake.hpp"
 #include "lucent/baker/load.hpp"
 #include "lucent/baker/lut.hpp"
 #include "lucent/baker/pipeline.hpp"
@@ -16,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <utility>
@@ -57,10 +59,14 @@ nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints
 }
 
 int run_bake(const Args& args) {
-    if (!args.has("output")) throw Error(Status::usage, "missing -o OUT.tlut");
+    if (!args.has("output")) throw Error(Status::usage, "missing -o OUT.tlut|OUT.glb|OUT.gltf");
     const std::string out = args.get("output");
-    if (out.size() < 5 || out.compare(out.size() - 5, 5, ".tlut") != 0)
-        throw Error(Status::unsupported, "'" + out + "': the bake writes .tlut files for now (glTF output lands with issue 6)");
+    const std::string out_format = file_extension(out);
+    if (out_format != "tlut" && out_format != "glb" && out_format != "gltf")
+        throw Error(Status::usage, "'" + out + "': the bake writes .tlut, .glb or .gltf");
+    const bool gltf_out = out_format != "tlut";
+    if (args.has("tlut") && !gltf_out) throw Error(Status::usage, "--tlut needs glTF output (-o OUT.glb or OUT.gltf)");
+    if (args.has("draco") && !gltf_out) throw Error(Status::usage, "--draco needs glTF output (-o OUT.glb or OUT.gltf)");
     const std::string thickness = args.get("thickness", "exact");
     if (thickness != "voxel" && thickness != "exact")
         throw Error(Status::usage, "--thickness must be exact or voxel, not '" + thickness + "'");
@@ -105,7 +111,17 @@ int run_bake(const Args& args) {
     }
     const LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names);
     const std::vector<uint8_t> bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near);
-    write_file_bytes(out, bytes);
+    std::vector<std::string> warnings;
+    if (gltf_out) {
+        timer.stage("write");
+        GltfBakeOptions options;
+        options.tlut_sidecar = args.get("tlut", "");
+        options.draco = args.has("draco");
+        warnings = write_baked_gltf(scene, {baked_table(scene, r, chords_job.merge_media, bytes)}, out, options);
+    } else {
+        write_file_bytes(out, bytes);
+    }
+    for (const std::string& w : warnings) std::fprintf(stderr, "lucent: warning: %s\n", w.c_str());
     nlohmann::ordered_json accuracy;
     if (!report_path.empty()) {
         timer.stage("accuracy");
@@ -118,6 +134,18 @@ int run_bake(const Args& args) {
         j["lucent"] = LUCENT_VERSION_STRING;
         j["input"] = args.positional[0];
         j["output"] = out;
+        j["output_bytes"] = std::filesystem::file_size(out);
+        size_t primitives = 0;
+        for (const Mesh& m : scene.meshes) primitives += m.primitives.size();
+        j["input_summary"] = {{"format", scene.format},
+                              {"meshes", scene.meshes.size()},
+                              {"primitives", primitives},
+                              {"instances", scene.instances.size()},
+                              {"materials", scene.materials.size()},
+                              {"vertices", scene.vertex_count()},
+                              {"triangles", scene.triangle_count()}};
+        if (args.has("tlut")) j["tlut"] = args.get("tlut");
+        j["warnings"] = warnings;
         j["mesh"] = r.mesh;
         nlohmann::ordered_json media_list = nlohmann::ordered_json::array();
         for (const Solid& sld : r.solids) media_list.push_back({{"name", sld.name}, {"triangles", sld.triangles.size()}});
@@ -158,7 +186,7 @@ int run_bake(const Args& args) {
         text.assign(dump.begin(), dump.end());
         write_file_bytes(report_path, text);
     }
-    std::printf("%s: %zu cells, %zu channel(s), %u bits, %llu bytes (%.3f bits per value)\n", out.c_str(),
+    std::printf("%s: %zu cells, %zu channel(s), %u bits, LUT %llu bytes (%.3f bits per value)\n", out.c_str(),
                 lut.cells.size(), lut.channels.size(), bits, static_cast<unsigned long long>(bytes.size()),
                 8.0 * double(bytes.size()) / double(values));
     return 0;
@@ -168,17 +196,22 @@ int run_bake(const Args& args) {
 
 const Command bake_command = {
     "bake",
-    "bake the thickness table of every cell pair into a .tlut",
-    "IN -o OUT.tlut [--resolution N] [--bits 8|16] [--endpoints surface|center] [--thickness exact|voxel]\n"
-    "       [--threads K] [-r REPORT.json]",
+    "bake the thickness table of every cell pair into a .tlut or a baked glTF",
+    "IN -o OUT.tlut|OUT.glb|OUT.gltf [--tlut FILE] [--draco] [--resolution N] [--bits 8|16] [--endpoints surface|center]\n"
+    "       [--thickness exact|voxel] [--threads K] [-r REPORT.json]",
     "Runs check, grid and cells as 'lucent cells' does, then the thickness of\n"
     "the chord between every pair of cells, per medium, and writes the table\n"
     "as format/SPEC.md describes. The exact engine (default) intersects each\n"
     "chord with the triangles; the voxel engine counts inside voxels along it\n"
     "(the paper's method). The output is the same for any thread count.\n"
-    "glTF output follows with issue 6.",
+    "With -o OUT.glb or OUT.gltf the input is written again with the table\n"
+    "embedded (EXT_mesh_thickness_lut, schemas/) and each baked primitive's\n"
+    "per-vertex cell IDs (_FEATURE_ID_n through EXT_mesh_features); the rest\n"
+    "of a glTF input is kept as it is.",
     {
-        {"output", 'o', "OUT.tlut", "the table to write (replaced only once complete)"},
+        {"output", 'o', "OUT", "the .tlut, .glb or .gltf to write (replaced only once complete)"},
+        {"tlut", 0, "FILE.tlut", "with glTF output: write the table as this sidecar (in the output's folder), not embedded"},
+        {"draco", 0, "", "with glTF output: compress the baked primitives (KHR_draco_mesh_compression; cell IDs lossless)"},
         {"resolution", 0, "N", "voxels along the longest axis (default 64, 4..512)"},
         {"bits", 0, "B", "code bits: 8 (default) or 16"},
         {"endpoints", 0, "MODE", "chord endpoints: surface (default) or center (the paper's)"},

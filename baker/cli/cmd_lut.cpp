@@ -23,28 +23,44 @@ void throw_invalid(const std::string& path, LutResult r, const char* step) {
 const char* codec_name(uint32_t codec) { return codec == lut_codec_raw ? "raw" : codec == lut_codec_prans ? "prans" : "?"; }
 const char* endpoints_name(uint8_t e) { return e == lut_endpoints_surface ? "surface" : "center"; }
 
+// A baked glTF's table against what its extension says of it.
+void check_against_extension(const std::string& what, const BakedTable& table, const LutView& view) {
+    if (table.cell_count != view.cell_count)
+        throw Error(Status::invalid_input, what + ": cellCount is " + std::to_string(table.cell_count) + ", the .tlut holds " +
+                                               std::to_string(view.cell_count) + " cells");
+    if (table.channels.size() != view.channel_count)
+        throw Error(Status::invalid_input, what + ": " + std::to_string(table.channels.size()) + " channels declared, the .tlut holds " +
+                                               std::to_string(view.channel_count));
+}
+
 int run_validate(const Args& args) {
     const std::string& path = args.positional[0];
-    const std::vector<uint8_t> bytes = read_table_file(path);
-    LutView view;
-    LutResult r = lut_parse(bytes.data(), bytes.size(), view);
-    if (r != LutResult::ok) throw_invalid(path, r, "parse");
-    Lut lut;
-    r = lut_decode(view, lut);
-    if (r != LutResult::ok) throw_invalid(path, r, "decode");
-    std::printf("%s: valid .tlut (format version %u): %u cells, %u channel(s), %u bits, %llu bytes\n", path.c_str(),
-                view.format_version, view.cell_count, view.channel_count, view.bits,
-                static_cast<unsigned long long>(view.file_bytes));
+    const BakedAsset asset = read_tables(path);
+    const bool gltf = is_baked_gltf(path);
+    for (size_t t = 0; t < asset.tables.size(); ++t) {
+        const BakedTable& table = asset.tables[t];
+        const std::string what = gltf ? path + " table " + std::to_string(t) : path;
+        LutView view;
+        LutResult r = lut_parse(table.tlut.data(), table.tlut.size(), view);
+        if (r != LutResult::ok) throw_invalid(what, r, "parse");
+        Lut lut;
+        r = lut_decode(view, lut);
+        if (r != LutResult::ok) throw_invalid(what, r, "decode");
+        if (gltf) check_against_extension(what, table, view);
+        std::printf("%s: valid .tlut (format version %u): %u cells, %u channel(s), %u bits, %llu bytes", what.c_str(),
+                    view.format_version, view.cell_count, view.channel_count, view.bits,
+                    static_cast<unsigned long long>(view.file_bytes));
+        if (gltf) std::printf("; %zu primitive(s) with cell IDs", table.primitives.size());
+        std::printf("\n");
+    }
     return 0;
 }
 
-int run_inspect(const Args& args) {
-    const std::string& path = args.positional[0];
-    const std::vector<uint8_t> bytes = read_table_file(path);
+// One table: printed as text, or returned as JSON when `json` is set.
+nlohmann::ordered_json inspect_table(const std::string& path, const std::vector<uint8_t>& bytes, bool want_cells, bool json) {
     LutView view;
     LutResult r = lut_parse(bytes.data(), bytes.size(), view);
     if (r != LutResult::ok) throw_invalid(path, r, "parse");
-    const bool want_cells = args.has("cells");
     Lut lut;
     if (want_cells) {
         r = lut_decode(view, lut);
@@ -53,7 +69,7 @@ int run_inspect(const Args& args) {
     const uint64_t values = packed_count(view.cell_count);
     const uint64_t raw = values * (view.bits / 8);
     const LutGrid& g = view.grid;
-    if (args.has("json")) {
+    if (json) {
         nlohmann::ordered_json j;
         j["file"] = path;
         j["format_version"] = view.format_version;
@@ -87,8 +103,7 @@ int run_inspect(const Args& args) {
             }
             j["cell_list"] = list;
         }
-        std::fputs((j.dump(1) + "\n").c_str(), stdout);
-        return 0;
+        return j;
     }
     std::printf("%s: lucent thickness table, format version %u, %llu bytes\n", path.c_str(), view.format_version,
                 static_cast<unsigned long long>(view.file_bytes));
@@ -114,6 +129,46 @@ int run_inspect(const Args& args) {
             std::printf("  cell %u: voxel %u %u %u, point %.9g %.9g %.9g\n", id, c.voxel[0], c.voxel[1], c.voxel[2],
                         double(c.point[0]), double(c.point[1]), double(c.point[2]));
         }
+    return nullptr;
+}
+
+nlohmann::ordered_json primitives_json(const BakedTable& table) {
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const BakedPrimitive& p : table.primitives) {
+        size_t mapped = 0;
+        for (uint32_t c : p.cells) mapped += c != no_cell;
+        list.push_back({{"mesh", p.mesh}, {"primitive", p.primitive}, {"vertices", p.cells.size()}, {"vertices_with_cell", mapped}});
+    }
+    return list;
+}
+
+int run_inspect(const Args& args) {
+    const std::string& path = args.positional[0];
+    const BakedAsset asset = read_tables(path);
+    const bool want_cells = args.has("cells"), json = args.has("json");
+    if (!is_baked_gltf(path)) {
+        const nlohmann::ordered_json j = inspect_table(path, asset.tables[0].tlut, want_cells, json);
+        if (json) std::fputs((j.dump(1) + "\n").c_str(), stdout);
+        return 0;
+    }
+    nlohmann::ordered_json tables = nlohmann::ordered_json::array();
+    for (size_t t = 0; t < asset.tables.size(); ++t) {
+        const BakedTable& table = asset.tables[t];
+        const std::string what = path + " table " + std::to_string(t);
+        if (!json) std::printf("%s (mesh %d '%s'):\n", what.c_str(), table.mesh, table.name.c_str());
+        nlohmann::ordered_json j = inspect_table(what, table.tlut, want_cells, json);
+        if (json) {
+            j["mesh"] = table.mesh;
+            j["name"] = table.name;
+            j["primitives"] = primitives_json(table);
+            tables.push_back(j);
+            continue;
+        }
+        for (const nlohmann::ordered_json& p : primitives_json(table))
+            std::printf("  mesh %d primitive %d: %zu vertices, %zu with a cell\n", p["mesh"].get<int>(), p["primitive"].get<int>(),
+                        p["vertices"].get<size_t>(), p["vertices_with_cell"].get<size_t>());
+    }
+    if (json) std::fputs((nlohmann::ordered_json{{"file", path}, {"tables", tables}}.dump(1) + "\n").c_str(), stdout);
     return 0;
 }
 
@@ -121,11 +176,14 @@ int run_inspect(const Args& args) {
 
 const Command validate_command = {
     "validate",
-    "check a thickness table (.tlut) against format/SPEC.md",
+    "check a thickness table (.tlut, or the tables of a baked .glb/.gltf) against format/SPEC.md",
     "FILE",
     "Parses and fully decodes FILE with lucent's runtime reader. Exit 0 when it\n"
     "is valid; exit 3 with the spec's name of the first failure otherwise\n"
-    "(TRUNCATED, BAD_IDENTIFIER, BAD_SECTION_CHECKSUM, CORRUPT_STREAM, ...).",
+    "(TRUNCATED, BAD_IDENTIFIER, BAD_SECTION_CHECKSUM, CORRUPT_STREAM, ...).\n"
+    "For a baked glTF, every table of its EXT_mesh_thickness_lut is checked,\n"
+    "and against the extension: cell count, channel count, each primitive's\n"
+    "cell IDs below the cell count.",
     {},
     1, 1, run_validate};
 
@@ -135,7 +193,10 @@ const Command inspect_command = {
     "FILE [--json] [--cells]",
     "Prints what FILE holds: format version, cell count, channels (codec,\n"
     "scale, encoded bytes), bits, the grid, raw and encoded sizes. Invalid\n"
-    "files are refused as by 'lucent validate'.",
+    "files are refused as by 'lucent validate'. For a baked .glb/.gltf: each\n"
+    "table so, with the mesh and the primitives that carry its cell IDs\n"
+    "(--json: {\"file\", \"tables\": [...]}, each table as for a .tlut plus\n"
+    "mesh, name and primitives).",
     {
         {"json", 0, "", "machine-readable output on stdout"},
         {"cells", 0, "", "also list the cells (voxel and representative point), decoding the file"},

@@ -29,11 +29,24 @@ Endpoints endpoints_from(const Args& args) {
     throw Error(Status::usage, "--endpoints must be surface or center, not '" + endpoints + "'");
 }
 
-std::vector<uint8_t> read_table_file(const std::string& path) {
+bool is_baked_gltf(const std::string& path) {
     const std::string ext = file_extension(path);
-    if (ext == "glb" || ext == "gltf")
-        throw Error(Status::unsupported, path + ": reading the table of a baked glTF lands with the glTF extension (issue 6); give the .tlut");
-    return read_file_bytes(path);
+    return ext == "glb" || ext == "gltf";
+}
+
+const BakedTable& chosen_table(const BakedAsset& asset, const Args& args) {
+    const uint32_t k = args.has("table") ? parse_uint("table", args.get("table"), 0, 1u << 30) : 0;
+    if (k >= asset.tables.size())
+        throw Error(Status::usage, "--table " + std::to_string(k) + ": the file has " + std::to_string(asset.tables.size()) + " table(s)");
+    return asset.tables[k];
+}
+
+BakedAsset read_tables(const std::string& path) {
+    if (is_baked_gltf(path)) return read_baked_gltf(path);
+    BakedAsset asset;
+    asset.tables.emplace_back();
+    asset.tables[0].tlut = read_file_bytes(path);
+    return asset;
 }
 
 std::unique_ptr<tbb::global_control> thread_limit_from(const Args& args) {

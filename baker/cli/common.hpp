@@ -5,6 +5,7 @@
 #include "args.hpp"
 
 #include "lucent/baker/cells.hpp"
+#include "lucent/baker/gltf_bake.hpp"
 #include "lucent/baker/pipeline.hpp"
 
 #include <tbb/global_control.h>
@@ -23,9 +24,13 @@ CellsJob cells_job_from(const Args& args);
 // --endpoints surface|center (default surface).
 Endpoints endpoints_from(const Args& args);
 
-// The bytes of a table file. Baked glTF is refused (Error(Status::unsupported))
-// until the glTF output exists.
-std::vector<uint8_t> read_table_file(const std::string& path);
+// The tables of a .tlut (one, without primitives) or of a baked .glb/.gltf
+// (each with the primitives that use it).
+BakedAsset read_tables(const std::string& path);
+// True for the extensions read_tables() reads as baked glTF.
+bool is_baked_gltf(const std::string& path);
+// The table --table K (default 0) names; Error(Status::usage) past the end.
+const BakedTable& chosen_table(const BakedAsset& asset, const Args& args);
 
 // --threads K: limits TBB while the returned object lives (null: all cores).
 std::unique_ptr<tbb::global_control> thread_limit_from(const Args& args);

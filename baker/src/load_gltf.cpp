@@ -4,6 +4,7 @@
 // tinygltf does not check accessors against their buffers, so every read here
 // goes through view_accessor(), which validates offsets, strides and counts
 // with overflow-safe arithmetic before a byte is touched.
+#include "gltf_container.hpp"
 #include "load_internal.hpp"
 
 #include "lucent/baker/error.hpp"
@@ -22,70 +23,6 @@ namespace lucent::detail {
 namespace {
 
 [[noreturn]] void invalid(const std::string& message) { throw Error(Status::invalid_input, message); }
-
-// ---- URIs -------------------------------------------------------------------
-
-std::string percent_decode(const std::string& s) {
-    std::string out;
-    for (size_t i = 0; i < s.size(); ++i) {
-        if (s[i] == '%' && i + 2 < s.size() && std::isxdigit((unsigned char)s[i + 1]) &&
-            std::isxdigit((unsigned char)s[i + 2])) {
-            out.push_back(char(std::stoi(s.substr(i + 1, 2), nullptr, 16)));
-            i += 2;
-        } else {
-            out.push_back(s[i]);
-        }
-    }
-    return out;
-}
-
-// Refuses URIs that would read outside the asset's folder: absolute paths,
-// URLs with a scheme, and relative paths whose ".." segments climb above it.
-void check_uri(const std::string& uri, const std::string& what, bool have_base_dir) {
-    if (uri.rfind("data:", 0) == 0) return;
-    const std::string path = percent_decode(uri);
-    size_t colon = path.find(':');
-    size_t first_sep = path.find_first_of("/\\");
-    const bool has_scheme = colon != std::string::npos && (first_sep == std::string::npos || colon < first_sep);
-    if (path.empty()) invalid(what + " has an empty URI");
-    if (has_scheme || path[0] == '/' || path[0] == '\\')
-        invalid(what + " URI '" + uri + "' is absolute; only relative URIs inside the input's folder are read");
-    if (path.find('\0') != std::string::npos) invalid(what + " URI contains a NUL byte");
-    int depth = 0;
-    size_t start = 0;
-    while (start <= path.size()) {
-        size_t end = path.find_first_of("/\\", start);
-        if (end == std::string::npos) end = path.size();
-        const std::string seg = path.substr(start, end - start);
-        if (seg == "..") {
-            if (--depth < 0)
-                invalid(what + " URI '" + uri + "' climbs out of the input's folder; refused");
-        } else if (!seg.empty() && seg != ".") {
-            ++depth;
-        }
-        start = end + 1;
-    }
-    if (!have_base_dir) invalid(what + " URI '" + uri + "' is external, but the input has no folder to resolve it in");
-}
-
-// GLB container: validates the header and returns the JSON chunk.
-std::string glb_json_chunk(const uint8_t* data, size_t size) {
-    auto u32 = [&](size_t at) {
-        uint32_t v;
-        std::memcpy(&v, data + at, 4);
-        return v;  // GLB is little-endian, as is every platform lucent targets
-    };
-    if (size < 12) invalid("truncated GLB: " + std::to_string(size) + " bytes, the header alone needs 12");
-    if (std::memcmp(data, "glTF", 4) != 0) invalid("not a GLB file (wrong magic; expected 'glTF')");
-    if (u32(4) != 2) throw Error(Status::unsupported, "GLB version " + std::to_string(u32(4)) + " (only 2 is supported)");
-    const uint64_t declared = u32(8);
-    if (declared > size) invalid("truncated GLB: header declares " + std::to_string(declared) + " bytes, file has " + std::to_string(size));
-    if (declared < 20) invalid("corrupt GLB: declared length " + std::to_string(declared) + " leaves no room for a chunk");
-    const uint64_t json_len = u32(12);
-    if (u32(16) != 0x4E4F534Au) invalid("corrupt GLB: first chunk is not JSON");
-    if (json_len > declared - 20) invalid("truncated GLB: JSON chunk of " + std::to_string(json_len) + " bytes does not fit");
-    return std::string(reinterpret_cast<const char*>(data + 20), size_t(json_len));
-}
 
 // tinygltf 2.7 refuses index accessors without a bufferView, which is exactly
 // how KHR_draco_mesh_compression primitives declare theirs (the faces come
@@ -106,23 +43,6 @@ bool drop_draco_indices(nlohmann::json& doc) {
         }
     }
     return changed;
-}
-
-// A GLB with its JSON chunk replaced (the BIN chunk and anything after kept).
-std::vector<uint8_t> replace_glb_json(const uint8_t* data, size_t size, std::string json) {
-    uint32_t old_len;
-    std::memcpy(&old_len, data + 12, 4);
-    while (json.size() % 4) json.push_back(' ');
-    const size_t rest = 20 + size_t(old_len);
-    const uint32_t words[5] = {0x46546C67u /* "glTF" */, 2u, uint32_t(20 + json.size() + (size - rest)),
-                               uint32_t(json.size()), 0x4E4F534Au /* "JSON" */};
-    std::vector<uint8_t> out;
-    out.reserve(20 + json.size() + (size - rest));
-    for (uint32_t w : words)
-        for (int b = 0; b < 4; ++b) out.push_back(uint8_t(w >> (8 * b)));
-    out.insert(out.end(), json.begin(), json.end());
-    out.insert(out.end(), data + rest, data + size);
-    return out;
 }
 
 bool file_exists(const std::string& path, void*);
@@ -518,21 +438,10 @@ Scene load_gltf(const uint8_t* data, size_t size, bool is_binary, const std::str
     if (size > (uint64_t(1) << 31)) invalid("input too large for the glTF reader");
     // Look at the JSON before tinygltf does: URIs are refused before any
     // external file is opened.
-    const std::string json_text = is_binary ? glb_json_chunk(data, size) : std::string(reinterpret_cast<const char*>(data), size);
-    // tinygltf converts JSON recursively; refuse nesting that could exhaust
-    // the stack (real assets nest a dozen levels).
-    constexpr int max_depth = 128;
-    bool too_deep = false;
-    nlohmann::json doc = nlohmann::json::parse(
-        json_text,
-        [&](int depth, nlohmann::json::parse_event_t, nlohmann::json&) {
-            too_deep = too_deep || depth > max_depth;
-            return !too_deep;
-        },
-        /*allow_exceptions=*/false);
-    if (too_deep) invalid("the glTF JSON nests deeper than " + std::to_string(max_depth) + " levels");
-    if (doc.is_discarded()) invalid("the glTF JSON does not parse");
-    if (!doc.is_object()) invalid("the glTF JSON is not an object");
+    GlbChunks chunks;
+    if (is_binary) chunks = split_glb(data, size);
+    const std::string json_text = is_binary ? chunks.json : std::string(reinterpret_cast<const char*>(data), size);
+    nlohmann::json doc = parse_gltf_json<nlohmann::json>(json_text);
     check_uris(doc, base_dir);
     if (auto req = doc.find("extensionsRequired"); req != doc.end() && req->is_array())
         for (const auto& e : *req)
@@ -542,7 +451,7 @@ Scene load_gltf(const uint8_t* data, size_t size, bool is_binary, const std::str
     std::vector<uint8_t> rewritten;
     if (drop_draco_indices(doc)) {
         const std::string json = doc.dump();
-        rewritten = is_binary ? replace_glb_json(data, size, json) : std::vector<uint8_t>(json.begin(), json.end());
+        rewritten = is_binary ? make_glb(json, std::vector<uint8_t>(chunks.bin, chunks.bin + chunks.bin_size)) : std::vector<uint8_t>(json.begin(), json.end());
         data = rewritten.data();
         size = rewritten.size();
     }

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <sstream>
 
 namespace lucent {
 namespace {
@@ -259,6 +260,16 @@ void write_text_mesh(const Scene& scene, const std::string& path, const std::str
 }
 
 }  // namespace
+
+std::vector<uint8_t> scene_to_glb(const Scene& scene) {
+    tinygltf::Model model = to_gltf_model(scene);
+    std::ostringstream stream;
+    tinygltf::TinyGLTF writer;
+    if (!writer.WriteGltfSceneToStream(&model, stream, /*prettyPrint=*/false, /*writeBinary=*/true))
+        throw Error(Status::runtime, "tinygltf could not serialize the scene");
+    const std::string bytes = stream.str();
+    return std::vector<uint8_t>(bytes.begin(), bytes.end());
+}
 
 void write_scene(const Scene& scene, const std::string& path, const WriteOptions& options) {
     const std::string ext = file_extension(path);

@@ -17,7 +17,9 @@
 
 #include "lucent/baker/scene.hpp"
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace lucent {
 
@@ -28,5 +30,8 @@ struct WriteOptions {
 // Throws Error(Status::io) when the file cannot be written and
 // Error(Status::unsupported) for an extension it does not write.
 void write_scene(const Scene& scene, const std::string& path, const WriteOptions& options = {});
+
+// The Scene as GLB bytes, as write_scene() writes a .glb.
+std::vector<uint8_t> scene_to_glb(const Scene& scene);
 
 }  // namespace lucent

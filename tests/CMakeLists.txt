@@ -29,7 +29,7 @@ catch_discover_tests(lucent_tests WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}
 
 # Khronos glTF-Validator (npm, pinned in tools/node) on the samples.
 find_program(LUCENT_NODE node)
-find_program(LUCENT_PYTHON python3)
+find_program(LUCENT_PYTHON3 python3)
 if(LUCENT_NODE)
   add_test(NAME gltf_validator.samples
            COMMAND "${LUCENT_NODE}" "${PROJECT_SOURCE_DIR}/scripts/validate-gltf.js"
@@ -50,6 +50,9 @@ foreach(_sample cube-cavity torus bottle)
   add_test(NAME gltf_bake.${_sample} COMMAND ${_bake_check} ${_sample} "${PROJECT_SOURCE_DIR}/samples/${_sample}.glb" --resolution 24)
 endforeach()
 add_test(NAME gltf_bake.preserve COMMAND ${_bake_check} preserve "${CMAKE_CURRENT_SOURCE_DIR}/data/gltf/preserve/scene.gltf" --resolution 16)
+# Both of the fixture's meshes baked: two tables.
+add_test(NAME gltf_bake.two_meshes COMMAND ${_bake_check} two-meshes "${CMAKE_CURRENT_SOURCE_DIR}/data/gltf/preserve/scene.gltf"
+         --resolution 12 --material glass --material painted)
 set(_cgal_tarball "/usr/share/doc/libcgal-dev/data.tar.gz")
 foreach(_mesh cactus anchor)
   add_test(NAME gltf_bake.corpus_${_mesh}
@@ -57,8 +60,8 @@ foreach(_mesh cactus anchor)
                    sh "${CMAKE_CURRENT_BINARY_DIR}/work/gltf-corpus-${_mesh}" ${_bake_check} corpus-${_mesh}
                    "${CMAKE_CURRENT_BINARY_DIR}/work/gltf-corpus-${_mesh}/data/meshes/${_mesh}.off" --resolution 24)
 endforeach()
-add_test(NAME gltf_schema.self_test COMMAND "${LUCENT_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/gltf/check_extension.py" --self-test)
-set_tests_properties(gltf_bake.cube-cavity gltf_bake.torus gltf_bake.bottle gltf_bake.preserve gltf_bake.corpus_cactus
+add_test(NAME gltf_schema.self_test COMMAND "${LUCENT_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/gltf/check_extension.py" --self-test)
+set_tests_properties(gltf_bake.cube-cavity gltf_bake.torus gltf_bake.bottle gltf_bake.preserve gltf_bake.two_meshes gltf_bake.corpus_cactus
                      gltf_bake.corpus_anchor PROPERTIES TIMEOUT 300)
 
 # Bad inputs: one file per class with its expected exit code and message.

@@ -337,6 +337,28 @@ TEST_CASE("lucent bake writes baked glTF that validate, inspect and export read"
     if (f) std::fclose(f);
     CHECK(run_cli("validate '" + sidecar + "'").exit_code == 0);
 
+    // Two meshes with baked media: a glTF output gets a table for each, a
+    // .tlut asks which one.
+    const std::string fixture = std::string(LUCENT_SOURCE_DIR) + "/tests/data/gltf/preserve/scene.gltf";
+    const std::string two = work + "-two.glb", two_report = work + "-two.json";
+    REQUIRE(run_cli("bake '" + fixture + "' -o '" + two + "' -m glass -m painted --resolution 10 -r '" + two_report + "'").exit_code == 0);
+    const Run two_inspect = run_cli("inspect '" + two + "' --json");
+    REQUIRE(two_inspect.exit_code == 0);
+    const nlohmann::json tj = nlohmann::json::parse(two_inspect.out);
+    REQUIRE(tj["tables"].size() == 2);
+    CHECK(tj["tables"][0]["mesh"] == 0);
+    CHECK(tj["tables"][1]["mesh"] == 1);
+    CHECK(tj["tables"][1]["primitives"][0]["mesh"] == 1);
+    std::FILE* rf = std::fopen(two_report.c_str(), "rb");
+    REQUIRE(rf != nullptr);
+    std::string rtext;
+    char rbuf[4096];
+    for (size_t n; (n = std::fread(rbuf, 1, sizeof rbuf, rf)) > 0;) rtext.append(rbuf, n);
+    std::fclose(rf);
+    CHECK(nlohmann::json::parse(rtext)["tables"].size() == 2);
+    CHECK(run_cli("bake '" + fixture + "' -o '" + work + "-two.tlut' -m glass -m painted --resolution 10").exit_code == 1);
+    CHECK(run_cli("bake '" + fixture + "' -o '" + work + "-one.glb' -m glass -m painted --mesh 1 --resolution 10").exit_code == 0);
+
     CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --tlut y.tlut").exit_code == 1);
     CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --draco").exit_code == 1);
     CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.obj").exit_code == 1);

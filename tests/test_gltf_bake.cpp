@@ -312,6 +312,12 @@ TEST_CASE("reading a baked asset refuses broken references with invalid_input", 
     d = doc;
     d["accessors"].back()["componentType"] = 5125;
     expect_invalid(d, "UNSIGNED_INT cell IDs");
+    d = doc;
+    d["extensions"][thickness_lut_extension]["tables"][0]["name"] = 17;
+    expect_invalid(d, "a name that is not a string");
+    d = doc;
+    d["meshes"][0]["primitives"][0]["extensions"]["EXT_mesh_features"]["featureIds"][0]["attribute"] = "zero";
+    expect_invalid(d, "an attribute index that is not a number");
     try {
         read_baked_gltf(work("no-such-file.glb"));
         FAIL("read a missing file");
@@ -367,4 +373,25 @@ TEST_CASE("Draco output decodes to the same cell IDs and indices and to position
     CHECK(slurp(small).size() + 100000 < slurp(plain).size());
     for (const Json& view : small_doc["bufferViews"]) CHECK(view["byteLength"].get<size_t>() > 0);
     CHECK(read_baked_gltf(small).tables[0].primitives[0].cells == bottle_table.primitives[0].cells);
+}
+
+TEST_CASE("a Draco input is baked with its stream kept and the cell IDs beside it", "[gltf]") {
+    // The Draco bake of the bottle is the Draco input; baking it again must
+    // not read the old IDs its stream still holds.
+    const Scene bottle = load_scene(source_dir + "/samples/bottle.glb");
+    GltfBakeOptions options;
+    options.draco = true;
+    const std::string input = work("draco-input.glb"), out = work("draco-input-baked.glb");
+    write_baked_gltf(bottle, {bake(bottle, 10)}, input, options);
+    const Scene scene = load_scene(input);
+    const BakedTable table = bake(scene, 12);
+    CHECK(write_baked_gltf(scene, {table}, out).empty());
+    const Json doc = document_of(out);
+    const Json& prim = doc["meshes"][0]["primitives"][0];
+    REQUIRE(prim["extensions"].contains("KHR_draco_mesh_compression"));
+    CHECK(!prim["extensions"]["KHR_draco_mesh_compression"]["attributes"].contains("_FEATURE_ID_0"));
+    CHECK(prim["attributes"].contains("_FEATURE_ID_0"));
+    const BakedAsset back = read_baked_gltf(out);
+    REQUIRE(back.tables[0].primitives.size() == 1);
+    CHECK(back.tables[0].primitives[0].cells == table.primitives[0].cells);
 }

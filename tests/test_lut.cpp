@@ -260,6 +260,34 @@ TEST_CASE("thickness is code times scale and transmittance stays finite between 
     CHECK(transmittance(big, far, 2) == 0.0f);
 }
 
+TEST_CASE("volume_sigma and world_thickness follow the extension's attenuation and units rules", "[lut]") {
+    // sigma = -ln(color) / distance; the bottle's liquid: 0.2 over 0.25.
+    CHECK(volume_sigma(0.2f, 0.25f) == Approx(-std::log(0.2) / 0.25).epsilon(1e-6));
+    CHECK(volume_sigma(1.0f, 0.25f) == 0.0f);
+    CHECK(volume_sigma(1.5f, 0.25f) == 0.0f);
+    CHECK(volume_sigma(0.5f, INFINITY) == 0.0f);  // KHR_materials_volume's default distance
+    CHECK(volume_sigma(0.5f, 0.0f) == 0.0f);
+    CHECK(volume_sigma(0.5f, NAN) == 0.0f);
+    CHECK(volume_sigma(NAN, 1.0f) == 0.0f);
+    CHECK(std::isinf(volume_sigma(0.0f, 1.0f)));
+    // An attenuation colour of 0: opaque where the chord is inside, clear where it is not.
+    CHECK(transmittance(volume_sigma(0.0f, 1.0f), 0.1f) == 0.0f);
+    CHECK(transmittance(volume_sigma(0.0f, 1.0f), 0.0f) == 1.0f);
+    // e^-1 after one attenuationDistance of a colour of 1/e: the definition.
+    CHECK(transmittance(volume_sigma(std::exp(-1.0f), 2.0f), 2.0f) == Approx(std::exp(-1.0)).epsilon(1e-6));
+
+    const float a[3] = {0, 0, 0}, b[3] = {3, 4, 0};
+    const float identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const float uniform[9] = {2, 0, 0, 0, 2, 0, 0, 0, 2};
+    const float stretch_x[9] = {3, 0, 0, 0, 1, 0, 0, 0, 1};  // chord (3, 4, 0) becomes (9, 4, 0)
+    const float rotate_z[9] = {0, 1, 0, -1, 0, 0, 0, 0, 1};
+    CHECK(world_thickness(1.5f, identity, a, b) == 1.5f);
+    CHECK(world_thickness(1.5f, uniform, a, b) == Approx(3.0f));
+    CHECK(world_thickness(1.0f, stretch_x, a, b) == Approx(std::sqrt(97.0f) / 5.0f));
+    CHECK(world_thickness(1.0f, rotate_z, a, b) == Approx(1.0f));
+    CHECK(world_thickness(0.7f, stretch_x, a, a) == 0.7f);  // the diagonal: no direction, no scale
+}
+
 TEST_CASE("quantize_channel: largest value to the largest code, halves up, NaN and negatives to 0", "[lut]") {
     const std::vector<float> d = {0.0f, 1.0f, 0.5f, -2.0f, NAN, 255.0f / 255.0f * 0.25f};
     const LutChannel ch = quantize_channel(d, 8, "x");

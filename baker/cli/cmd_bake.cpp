@@ -91,44 +91,74 @@ int run_bake(const Args& args) {
     };
     timer.stage("load");
     const Scene scene = load_scene(args.positional[0]);
-    const CellsResult r = run_to_cells(scene, job);
-    // The format's limits, before the chords: lut_cells() throws past them.
-    (void)lut_cells(r.cells, chords_job.endpoints);
-    timer.stage("chords");
-    ChordTable table;
-    {
-        ProgressBar bar("chords");
-        chords_job.on_progress = [&](double f) { bar.update(f); };
-        table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, chords_job)
-                                     : voxel_chords(r.voxels, r.cells, chords_job);
+    // A .tlut holds one mesh's table; a glTF output gets one per baked mesh.
+    std::vector<CellsResult> results;
+    if (gltf_out) results = run_to_cells_per_mesh(scene, job);
+    else results.push_back(run_to_cells(scene, job));
+
+    std::vector<BakedTable> tables;
+    nlohmann::ordered_json mesh_reports = nlohmann::ordered_json::array();
+    for (const CellsResult& r : results) {
+        // The format's limits, before the chords: lut_cells() throws past them.
+        (void)lut_cells(r.cells, chords_job.endpoints);
+        timer.stage("chords");
+        ChordTable table;
+        {
+            ProgressBar bar(results.size() > 1 ? "chords (per mesh)" : "chords");
+            chords_job.on_progress = [&](double f) { bar.update(f); };
+            table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, chords_job)
+                                         : voxel_chords(r.voxels, r.cells, chords_job);
+        }
+        timer.stage("lut");
+        std::vector<std::string> names;
+        if (chords_job.merge_media) {
+            names.push_back("all media");
+        } else {
+            for (const Solid& s : r.solids) names.push_back(s.name);
+        }
+        const LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names);
+        std::vector<uint8_t> bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near);
+        const uint64_t values = packed_count(uint32_t(lut.cells.size())) * lut.channels.size();
+        std::printf("%s: mesh %d, %zu cells, %zu channel(s), %u bits, LUT %llu bytes (%.3f bits per value)\n", out.c_str(),
+                    r.mesh, lut.cells.size(), lut.channels.size(), bits, static_cast<unsigned long long>(bytes.size()),
+                    8.0 * double(bytes.size()) / double(values));
+        if (!report_path.empty()) {
+            timer.stage("accuracy");
+            nlohmann::ordered_json j;
+            j["mesh"] = r.mesh;
+            nlohmann::ordered_json media_list = nlohmann::ordered_json::array();
+            for (const Solid& sld : r.solids) media_list.push_back({{"name", sld.name}, {"triangles", sld.triangles.size()}});
+            j["media"] = media_list;
+            const Grid& g = r.cells.grid;
+            j["grid"] = {{"resolution", job.resolution},
+                         {"dims", {g.dims[0], g.dims[1], g.dims[2]}},
+                         {"origin", {g.origin[0], g.origin[1], g.origin[2]}},
+                         {"voxel_size", g.voxel_size}};
+            j["cells"] = lut.cells.size();
+            nlohmann::ordered_json channels = nlohmann::ordered_json::array();
+            for (const LutChannel& ch : lut.channels) channels.push_back({{"name", ch.name}, {"scale", ch.scale}});
+            j["channels"] = channels;
+            j["lut"] = {{"values", values},
+                        {"raw_bytes", values * (bits / 8)},
+                        {"file_bytes", bytes.size()},
+                        {"bits_per_value", 8.0 * double(bytes.size()) / double(values)}};
+            j["accuracy"] = {{"reference", "CGAL reference engine (ReferenceChordTracer), closed-solid thickness"},
+                             {"channels", accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut)}};
+            mesh_reports.push_back(j);
+        }
+        if (gltf_out) tables.push_back(baked_table(scene, r, chords_job.merge_media, std::move(bytes)));
+        else write_file_bytes(out, bytes);
     }
-    timer.stage("lut");
-    std::vector<std::string> names;
-    if (chords_job.merge_media) {
-        names.push_back("all media");
-    } else {
-        for (const Solid& s : r.solids) names.push_back(s.name);
-    }
-    const LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names);
-    const std::vector<uint8_t> bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near);
     std::vector<std::string> warnings;
     if (gltf_out) {
         timer.stage("write");
         GltfBakeOptions options;
         options.tlut_sidecar = args.get("tlut", "");
         options.draco = args.has("draco");
-        warnings = write_baked_gltf(scene, {baked_table(scene, r, chords_job.merge_media, bytes)}, out, options);
-    } else {
-        write_file_bytes(out, bytes);
+        warnings = write_baked_gltf(scene, tables, out, options);
     }
     for (const std::string& w : warnings) std::fprintf(stderr, "lucent: warning: %s\n", w.c_str());
-    nlohmann::ordered_json accuracy;
-    if (!report_path.empty()) {
-        timer.stage("accuracy");
-        accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut);
-    }
     timer.stage("done");
-    const uint64_t values = packed_count(uint32_t(lut.cells.size())) * lut.channels.size();
     if (!report_path.empty()) {
         nlohmann::ordered_json j;
         j["lucent"] = LUCENT_VERSION_STRING;
@@ -146,29 +176,18 @@ int run_bake(const Args& args) {
                               {"triangles", scene.triangle_count()}};
         if (args.has("tlut")) j["tlut"] = args.get("tlut");
         j["warnings"] = warnings;
-        j["mesh"] = r.mesh;
-        nlohmann::ordered_json media_list = nlohmann::ordered_json::array();
-        for (const Solid& sld : r.solids) media_list.push_back({{"name", sld.name}, {"triangles", sld.triangles.size()}});
-        j["media"] = media_list;
-        const Grid& g = r.cells.grid;
-        j["grid"] = {{"resolution", job.resolution},
-                     {"dims", {g.dims[0], g.dims[1], g.dims[2]}},
-                     {"origin", {g.origin[0], g.origin[1], g.origin[2]}},
-                     {"voxel_size", g.voxel_size}};
-        j["cells"] = lut.cells.size();
         j["thickness"] = thickness;
         j["endpoints"] = chords_job.endpoints == Endpoints::surface ? "surface" : "center";
         j["media_mode"] = media;
         j["bits"] = bits;
         j["codec"] = codec_arg;
         j["near_lossless"] = near;
-        nlohmann::ordered_json channels = nlohmann::ordered_json::array();
-        for (const LutChannel& ch : lut.channels) channels.push_back({{"name", ch.name}, {"scale", ch.scale}});
-        j["channels"] = channels;
-        j["lut"] = {{"values", values},
-                    {"raw_bytes", values * (bits / 8)},
-                    {"file_bytes", bytes.size()},
-                    {"bits_per_value", 8.0 * double(bytes.size()) / double(values)}};
+        // One mesh: its fields at the top. Several: one entry each in "tables".
+        if (mesh_reports.size() == 1) {
+            for (auto it = mesh_reports[0].begin(); it != mesh_reports[0].end(); ++it) j[it.key()] = it.value();
+        } else {
+            j["tables"] = mesh_reports;
+        }
         nlohmann::ordered_json stages = nlohmann::ordered_json::array();
         double total = 0.0;
         for (const StageTimer::Record& rec : timer.records()) {
@@ -179,16 +198,9 @@ int run_bake(const Args& args) {
         j["seconds"] = total;
         j["peak_rss_mib"] = peak_rss_mib();
         j["threads"] = args.has("threads") ? args.get("threads") : "all";
-        j["accuracy"] = {{"reference", "CGAL reference engine (ReferenceChordTracer), closed-solid thickness"},
-                         {"channels", accuracy}};
-        std::vector<uint8_t> text;
         const std::string dump = j.dump(2) + "\n";
-        text.assign(dump.begin(), dump.end());
-        write_file_bytes(report_path, text);
+        write_file_bytes(report_path, std::vector<uint8_t>(dump.begin(), dump.end()));
     }
-    std::printf("%s: %zu cells, %zu channel(s), %u bits, LUT %llu bytes (%.3f bits per value)\n", out.c_str(),
-                lut.cells.size(), lut.channels.size(), bits, static_cast<unsigned long long>(bytes.size()),
-                8.0 * double(bytes.size()) / double(values));
     return 0;
 }
 
@@ -207,7 +219,8 @@ const Command bake_command = {
     "With -o OUT.glb or OUT.gltf the input is written again with the table\n"
     "embedded (EXT_mesh_thickness_lut, schemas/) and each baked primitive's\n"
     "per-vertex cell IDs (_FEATURE_ID_n through EXT_mesh_features); the rest\n"
-    "of a glTF input is kept as it is.",
+    "of a glTF input is kept as it is. A glTF output bakes every mesh with\n"
+    "baked media (one table each) unless --mesh names one; a .tlut holds one.",
     {
         {"output", 'o', "OUT", "the .tlut, .glb or .gltf to write (replaced only once complete)"},
         {"tlut", 0, "FILE.tlut", "with glTF output: write the table as this sidecar (in the output's folder), not embedded"},

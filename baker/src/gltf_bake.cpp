@@ -233,8 +233,12 @@ void strip_previous_bake(Json& json) {
             for (Json& set : ids) {
                 if (set.is_object() && set.value("label", "") == cells_label && set.contains("attribute") &&
                     set["attribute"].is_number_unsigned()) {
-                    if (prim.contains("attributes") && prim["attributes"].is_object())
-                        prim["attributes"].erase("_FEATURE_ID_" + std::to_string(set["attribute"].get<uint64_t>()));
+                    const std::string name = "_FEATURE_ID_" + std::to_string(set["attribute"].get<uint64_t>());
+                    if (prim.contains("attributes") && prim["attributes"].is_object()) prim["attributes"].erase(name);
+                    // A Draco primitive's stream keeps the old IDs; its map
+                    // must no longer name them.
+                    if (ext.contains("KHR_draco_mesh_compression") && ext["KHR_draco_mesh_compression"].contains("attributes"))
+                        ext["KHR_draco_mesh_compression"]["attributes"].erase(name);
                     continue;
                 }
                 kept.push_back(set);
@@ -245,16 +249,23 @@ void strip_previous_bake(Json& json) {
     }
 }
 
-// The smallest n with _FEATURE_ID_n free on this primitive.
+// The smallest n with _FEATURE_ID_n free on this primitive (in its
+// attributes and in its Draco stream's attribute map).
 uint64_t free_feature_attribute(const Json& prim) {
     std::set<uint64_t> used;
-    if (prim.contains("attributes") && prim["attributes"].is_object())
-        for (auto it = prim["attributes"].begin(); it != prim["attributes"].end(); ++it)
+    auto collect = [&](const Json& attributes) {
+        if (!attributes.is_object()) return;
+        for (auto it = attributes.begin(); it != attributes.end(); ++it)
             if (it.key().rfind("_FEATURE_ID_", 0) == 0) {
                 const std::string digits = it.key().substr(12);
                 if (!digits.empty() && digits.size() < 10 && std::all_of(digits.begin(), digits.end(), ::isdigit))
                     used.insert(std::stoull(digits));
             }
+    };
+    if (prim.contains("attributes")) collect(prim["attributes"]);
+    if (prim.contains("extensions") && prim["extensions"].contains("KHR_draco_mesh_compression") &&
+        prim["extensions"]["KHR_draco_mesh_compression"].contains("attributes"))
+        collect(prim["extensions"]["KHR_draco_mesh_compression"]["attributes"]);
     uint64_t n = 0;
     while (used.count(n)) ++n;
     return n;
@@ -662,8 +673,10 @@ BakedTable baked_table(const Scene& scene, const CellsResult& result, bool merge
     return t;
 }
 
-std::vector<std::string> write_baked_gltf(const Scene& scene, const std::vector<BakedTable>& tables,
-                                          const std::string& out_path, const GltfBakeOptions& options) {
+namespace {
+
+std::vector<std::string> write_baked(const Scene& scene, const std::vector<BakedTable>& tables,
+                                     const std::string& out_path, const GltfBakeOptions& options) {
     const std::string ext = file_extension(out_path);
     if (ext != "glb" && ext != "gltf") throw Error(Status::usage, "'" + out_path + "': baked glTF output must be .glb or .gltf");
     const std::string out_dir = folder_of(out_path);
@@ -778,7 +791,7 @@ std::vector<std::string> write_baked_gltf(const Scene& scene, const std::vector<
     return warnings;
 }
 
-BakedAsset read_baked_gltf(const std::string& path) {
+BakedAsset read_baked(const std::string& path) {
     const Document doc = read_document(path);
     const Json& json = doc.json;
     const Json* root = nullptr;
@@ -846,6 +859,28 @@ BakedAsset read_baked_gltf(const std::string& path) {
         }
     }
     return asset;
+}
+
+}  // namespace
+
+// The checks above cover what the extension and glTF require; a value of
+// the wrong JSON type (a string where a number belongs) surfaces as
+// nlohmann's exception, which is the input's fault too.
+std::vector<std::string> write_baked_gltf(const Scene& scene, const std::vector<BakedTable>& tables,
+                                          const std::string& out_path, const GltfBakeOptions& options) {
+    try {
+        return write_baked(scene, tables, out_path, options);
+    } catch (const nlohmann::json::exception& e) {
+        throw Error(Status::invalid_input, "the input's glTF JSON has a value of the wrong type: " + std::string(e.what()));
+    }
+}
+
+BakedAsset read_baked_gltf(const std::string& path) {
+    try {
+        return read_baked(path);
+    } catch (const nlohmann::json::exception& e) {
+        throw Error(Status::invalid_input, "'" + path + "': a glTF value of the wrong type: " + std::string(e.what()));
+    }
 }
 
 }  // namespace lucent

@@ -46,5 +46,7 @@ if(LUCENT_PYTHON3)
   add_test(NAME conformance.spec_reader
            COMMAND "${LUCENT_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/run_conformance.py" "${_vectors}"
                    "${LUCENT_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/spec_reader.py")
-  set_tests_properties(conformance.spec_reader PROPERTIES TIMEOUT 600)
+  # The slowest case (a pure-Python reader, about 3 minutes): COST makes
+  # CTest start it first instead of leaving it alone at the end of -j runs.
+  set_tests_properties(conformance.spec_reader PROPERTIES TIMEOUT 600 COST 10000)
 endif()

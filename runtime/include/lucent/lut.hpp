@@ -1013,6 +1013,31 @@ inline LutResult lut_load(const void* data, size_t size, Lut& out, const LutLimi
 // ---------------------------------------------------------------------------
 // Shading.
 
+// The extinction coefficient of one colour channel from KHR_materials_volume
+// (schemas/EXT_mesh_thickness_lut, "Attenuation"): -ln(color) / distance,
+// per world unit. 0 for a colour of 1 or more, an infinite distance (the
+// extension's default), or a distance that is not positive or NaN; +inf for
+// a colour of 0 or less, which transmittance() turns into 0 where d > 0 and
+// 1 where d = 0.
+inline float volume_sigma(float attenuation_color, float attenuation_distance) {
+    if (!(attenuation_distance > 0.0f) || !(attenuation_color < 1.0f)) return 0.0f;  // NaN lands here too
+    if (attenuation_color <= 0.0f) return std::numeric_limits<float>::infinity();
+    if (attenuation_distance == std::numeric_limits<float>::infinity()) return 0.0f;
+    return -std::log(attenuation_color) / attenuation_distance;
+}
+
+// A table thickness (mesh units) in world units, for the chord from a to b
+// (mesh space) of a node whose global transform has the linear part m
+// (column-major 3x3): d * |m (b - a)| / |b - a|; d itself when a == b.
+inline float world_thickness(float d, const float m[9], const float a[3], const float b[3]) {
+    const float v[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    const float len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (!(len > 0.0f)) return d;
+    float w[3];
+    for (int r = 0; r < 3; ++r) w[r] = m[r] * v[0] + m[3 + r] * v[1] + m[6 + r] * v[2];
+    return d * (std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) / len);
+}
+
 // exp(-sigma * d) for one channel, finite and in [0, 1] for every input:
 // sigma or d not positive (or NaN) gives 1 (no attenuation), and optical
 // depths past 104 (where float exp underflows to denormals) give 0.

@@ -48,4 +48,9 @@ struct CellsResult {
 // several meshes have baked media and none was chosen.
 CellsResult run_to_cells(const Scene& scene, const CellsJob& job);
 
+// The same for every mesh with baked media (in mesh order), checking the
+// scene once: what a glTF output bakes, one table per mesh. With job.mesh
+// set, only that mesh.
+std::vector<CellsResult> run_to_cells_per_mesh(const Scene& scene, const CellsJob& job);
+
 }  // namespace lucent

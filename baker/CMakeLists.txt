@@ -11,6 +11,21 @@ list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/Open
 find_package(TBB CONFIG REQUIRED)
 find_package(OpenVDB REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
+# Headless OpenGL for `lucent render --backend gl` (Mesa's EGL and libglvnd).
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+
+# The reference shaders (runtime/shaders) embedded as strings, so the CLI
+# needs no files at run time. file(GENERATE) rewrites only on change.
+set(_shader_text "// Generated from runtime/shaders by baker/CMakeLists.txt; do not edit.\n")
+foreach(_shader common.glsl light.vert light.frag shade.vert shade.frag)
+  set(_path "${PROJECT_SOURCE_DIR}/runtime/shaders/${_shader}")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_path}")
+  file(READ "${_path}" _body)
+  string(REGEX REPLACE "\\.glsl$" "" _name "${_shader}")
+  string(REPLACE "." "_" _name "${_name}")
+  string(APPEND _shader_text "const char* const shader_${_name} = R\"lucentglsl(${_body})lucentglsl\";\n")
+endforeach()
+file(GENERATE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/generated/lucent_shaders.inc" CONTENT "${_shader_text}")
 
 add_library(lucent_baker STATIC
   src/error.cpp
@@ -34,12 +49,16 @@ add_library(lucent_baker STATIC
   src/chords_exact.cpp
   src/chords_reference.cpp
   src/exr.cpp
-  src/lut.cpp)
+  src/lut.cpp
+  src/render.cpp
+  src/render_gl.cpp)
 add_library(lucent::baker ALIAS lucent_baker)
-target_include_directories(lucent_baker PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_include_directories(lucent_baker PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+                           PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_link_libraries(lucent_baker
   PUBLIC lucent::runtime
-  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json OpenVDB::openvdb TBB::tbb OpenEXR::OpenEXR)
+  PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json OpenVDB::openvdb TBB::tbb OpenEXR::OpenEXR
+          OpenGL::OpenGL OpenGL::EGL)
 target_compile_options(lucent_baker PRIVATE -Wall -Wextra)
 
 add_executable(lucent
@@ -51,6 +70,7 @@ add_executable(lucent
   cli/cmd_bake.cpp
   cli/cmd_lut.cpp
   cli/cmd_export.cpp
+  cli/cmd_render.cpp
   cli/common.cpp)
 target_link_libraries(lucent PRIVATE lucent::baker nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_options(lucent PRIVATE -Wall -Wextra)

@@ -8,7 +8,9 @@ set -eu
 # test and benchmark tools: python3 runs the .tlut conformance runner and
 # python3-jsonschema a JSON Schema check; libcgal-demo holds the CGAL mesh
 # corpus (data.tar.gz) the corpus tests read; zstd and libdeflate are the codec
-# benchmark's baselines, Embree the chords benchmark's.
+# benchmark's baselines, Embree the chords benchmark's; EGL, libglvnd's
+# OpenGL and Mesa's drivers (llvmpipe) run `lucent render --backend gl`
+# without a GPU, and glslang-tools compiles the shaders in the tests.
 PACKAGES="
   cmake make g++ pkg-config ca-certificates
   libcgal-dev libcgal-demo libgmp-dev libmpfr-dev libboost-dev libeigen3-dev
@@ -16,6 +18,7 @@ PACKAGES="
   libopenvdb-dev libboost-iostreams-dev libtbb-dev libopenexr-dev
   catch2 python3 python3-jsonschema
   libzstd-dev libdeflate-dev libembree-dev
+  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri glslang-tools
 "
 # Node.js runs the pinned tools in tools/node; any install that provides node and npm will do.
 command -v node >/dev/null 2>&1 || PACKAGES="$PACKAGES nodejs"

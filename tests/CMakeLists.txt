@@ -13,8 +13,9 @@ list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/Open
 find_package(TBB CONFIG REQUIRED)
 find_package(OpenVDB REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
+find_package(CGAL CONFIG REQUIRED)
 target_link_libraries(lucent_tests PRIVATE lucent::baker Catch2::Catch2 TinyGLTF::TinyGLTF draco::draco OpenVDB::openvdb TBB::tbb
-                      OpenEXR::OpenEXR)
+                      OpenEXR::OpenEXR CGAL::CGAL)
 target_compile_options(lucent_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(lucent_tests PRIVATE
   LUCENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -60,6 +61,9 @@ foreach(_mesh cactus anchor)
                    sh "${CMAKE_CURRENT_BINARY_DIR}/work/gltf-corpus-${_mesh}" ${_bake_check} corpus-${_mesh}
                    "${CMAKE_CURRENT_BINARY_DIR}/work/gltf-corpus-${_mesh}/data/meshes/${_mesh}.off" --resolution 24)
 endforeach()
+# The reference shaders compile as GLSL 4.50 core and GLSL ES 3.00.
+add_test(NAME shaders.compile COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/shaders/compile.sh" "${PROJECT_SOURCE_DIR}/runtime/shaders"
+         "${CMAKE_CURRENT_BINARY_DIR}/work/shaders")
 add_test(NAME gltf_schema.self_test COMMAND "${LUCENT_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/gltf/check_extension.py" --self-test)
 set_tests_properties(gltf_bake.cube-cavity gltf_bake.torus gltf_bake.bottle gltf_bake.preserve gltf_bake.two_meshes gltf_bake.corpus_cactus
                      gltf_bake.corpus_anchor PROPERTIES TIMEOUT 300)

@@ -1,5 +1,7 @@
 // Baked glTF (gltf_bake.hpp): what goes in comes back out, and the input's
 // other content survives the bake untouched.
+#include "bake.hpp"
+
 #include "lucent/baker/chords.hpp"
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/gltf_bake.hpp"
@@ -33,20 +35,7 @@ std::string work(const std::string& name) { return std::string(LUCENT_TEST_WORK_
 
 std::vector<uint8_t> slurp(const std::string& path) { return read_file_bytes(path); }
 
-// The whole pipeline at resolution n: exact chords, surface endpoints, 8 bits.
-BakedTable bake(const Scene& scene, uint32_t n, bool merged = false) {
-    CellsJob job;
-    job.resolution = n;
-    const CellsResult r = run_to_cells(scene, job);
-    ChordsJob cj;
-    cj.merge_media = merged;
-    std::vector<std::string> names;
-    if (merged) names.push_back("all media");
-    else
-        for (const Solid& s : r.solids) names.push_back(s.name);
-    const LutContent lut = make_lut(r.cells, cj.endpoints, exact_chords(r.solid_ptrs, r.cells, cj), 8, names);
-    return baked_table(scene, r, merged, encode_lut(lut));
-}
+using test::bake;
 
 // The JSON chunk of a GLB, or the text of a .gltf.
 Json document_of(const std::string& path) {

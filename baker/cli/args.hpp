@@ -54,5 +54,6 @@ extern const Command bake_command;
 extern const Command export_command;
 extern const Command validate_command;
 extern const Command inspect_command;
+extern const Command render_command;
 
 }  // namespace lucent::cli

@@ -71,4 +71,31 @@ void write_lut_exr(const Lut& lut, const std::string& path) {
     }
 }
 
+void write_rgb_exr(uint32_t width, uint32_t height, const std::vector<float>& rgb, const std::string& path) {
+    if (width == 0 || height == 0 || rgb.size() != size_t(width) * height * 3)
+        throw Error(Status::runtime, "write_rgb_exr: the pixels do not match the size");
+    const std::string temp = path + ".tmp";
+    try {
+        Imf::Header header{int(width), int(height)};
+        header.compression() = Imf::ZIP_COMPRESSION;
+        Imf::FrameBuffer frame;
+        const char* names[3] = {"R", "G", "B"};
+        for (int c = 0; c < 3; ++c) {
+            header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
+            frame.insert(names[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(rgb.data()) + c),
+                                              3 * sizeof(float), 3 * sizeof(float) * width));
+        }
+        Imf::OutputFile file(temp.c_str(), header);
+        file.setFrameBuffer(frame);
+        file.writePixels(int(height));
+    } catch (const std::exception& e) {
+        std::remove(temp.c_str());
+        throw Error(Status::io, "cannot write '" + path + "': " + e.what());
+    }
+    if (std::rename(temp.c_str(), path.c_str()) != 0) {
+        std::remove(temp.c_str());
+        throw Error(Status::io, "cannot write '" + path + "'");
+    }
+}
+
 }  // namespace lucent

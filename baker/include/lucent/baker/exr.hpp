@@ -23,4 +23,8 @@ std::vector<std::string> exr_channel_names(const Lut& lut);
 // when the file cannot be written.
 void write_lut_exr(const Lut& lut, const std::string& path);
 
+// An RGB float32 image (row 0 at the top, rgb interleaved), ZIP
+// compressed, through a temporary file. Throws Error(Status::io).
+void write_rgb_exr(uint32_t width, uint32_t height, const std::vector<float>& rgb, const std::string& path);
+
 }  // namespace lucent

@@ -100,5 +100,7 @@ Vec3 transform_point(const Mat4& m, const Vec3& p);
 double linear_determinant(const Mat4& m);
 // a * b for column-major 4x4 matrices.
 Mat4 multiply(const Mat4& a, const Mat4& b);
+// The inverse of an affine transform (zero linear part when singular).
+Mat4 invert_affine(const Mat4& m);
 
 }  // namespace lucent

@@ -1,0 +1,97 @@
+// Shared by every stage: the packed upper triangle, the LUT fetch, the
+// cells' representative points and the transmittance rules of
+// schemas/EXT_mesh_thickness_lut ("Attenuation").
+
+const uint NO_CELL = 0xFFFFFFFFu;
+const int MAX_CHANNELS = 16;
+
+// The packed codes: channel c's texel k at (k % W, (k / W) % W) of layer
+// c * uLayersPerChannel + k / (W * W); R8UI or R16UI.
+uniform highp usampler2DArray uLut;
+uniform int uLutWidth;
+uniform int uLayersPerChannel;
+uniform int uChannels;
+uniform float uScale[MAX_CHANNELS];   // thickness per code step, mesh units
+uniform vec3 uSigma[MAX_CHANNELS];    // per colour, per world unit (may be +inf)
+// Cell i's representative point (mesh units) at (i % W, i / W); RGBA32F.
+uniform highp sampler2D uCellPoints;
+uniform int uPointsWidth;
+
+// k = j (j + 1) / 2 + i for i <= j; fits 32 bits for M <= 65535.
+uint packedIndex(uint i, uint j) {
+    uint lo = min(i, j), hi = max(i, j);
+    return hi * (hi + 1u) / 2u + lo;
+}
+
+float lutThickness(uint i, uint j, int c) {
+    uint k = packedIndex(i, j);
+    uint w = uint(uLutWidth);
+    ivec3 t = ivec3(int(k % w), int((k / w) % w), c * uLayersPerChannel + int(k / (w * w)));
+    return float(texelFetch(uLut, t, 0).r) * uScale[c];
+}
+
+vec3 cellPoint(uint i) {
+    uint w = uint(uPointsWidth);
+    return texelFetch(uCellPoints, ivec2(int(i % w), int(i / w)), 0).xyz;
+}
+
+// exp(-tau) with tau past 104 giving 0 (float exp underflows there).
+vec3 attenuate(vec3 tau) {
+    return vec3(tau.x > 104.0 ? 0.0 : exp(-tau.x), tau.y > 104.0 ? 0.0 : exp(-tau.y), tau.z > 104.0 ? 0.0 : exp(-tau.z));
+}
+
+// T_c = exp(-sum_k sigma_{k,c} d_k), d_k in world units: the chord from
+// the entry cell to the shaded cell, scaled by the node's linear part.
+vec3 lutTransmittance(uint entry, uint cell, mat3 worldLinear) {
+    if (entry == NO_CELL || cell == NO_CELL) return vec3(0.0);
+    vec3 v = cellPoint(cell) - cellPoint(entry);
+    float len = length(v);
+    float s = len > 0.0 ? length(worldLinear * v) / len : 1.0;
+    vec3 tau = vec3(0.0);
+    for (int k = 0; k < uChannels; ++k) {
+        float d = lutThickness(entry, cell, k) * s;
+        if (d > 0.0) tau += uSigma[k] * d;  // a term with d = 0 adds nothing, whatever sigma is
+    }
+    return attenuate(tau);
+}
+
+// The cell of a mesh-space surface point + 1 (0: none), as the runtime's
+// cell_of(p): the cell of p's voxel, else the cell whose representative
+// point is nearest p among the 26 neighbours (ties: the lowest ID), since a
+// surface point can lie in a voxel between cells. A point on a voxel face
+// belongs to the voxel above it (the bake's half-open voxels); 2^-12 voxel
+// of slack keeps float rounding, about 1e-5 voxel, from moving it below.
+uniform highp usampler3D uCellGrid;  // R32UI, cell ID + 1 per voxel, 0 where none
+uniform vec3 uGridOrigin;
+uniform float uVoxelSize;
+uniform ivec3 uGridDims;
+
+uint cellAt(ivec3 v) {
+    bool inside = all(greaterThanEqual(v, ivec3(0))) && all(lessThan(v, uGridDims));
+    return inside ? texelFetch(uCellGrid, v, 0).r : 0u;
+}
+
+uint cellOf(vec3 p) {
+    ivec3 v = ivec3(floor((p - uGridOrigin) / uVoxelSize + 1.0 / 4096.0));
+    uint best = cellAt(v);
+    if (best != 0u) return best;
+    float bestDistance = 0.0;
+    for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                uint c = cellAt(v + ivec3(dx, dy, dz));
+                if (c == 0u) continue;
+                vec3 d = cellPoint(c - 1u) - p;
+                float distance = dot(d, d);
+                if (best == 0u || distance < bestDistance || (distance == bestDistance && c < best)) {
+                    best = c;
+                    bestDistance = distance;
+                }
+            }
+    return best;
+}
+
+// The light pass's texel of a light clip position.
+ivec2 lightTexel(vec2 clip, int size) {
+    return clamp(ivec2(floor((clip * 0.5 + 0.5) * float(size))), ivec2(0), ivec2(size - 1));
+}

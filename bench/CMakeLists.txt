@@ -21,12 +21,17 @@ find_package(embree 3 CONFIG REQUIRED)
 add_executable(bench_chords bench_chords.cpp)
 target_link_libraries(bench_chords PRIVATE lucent::baker embree TBB::tbb)
 target_compile_options(bench_chords PRIVATE -Wall -Wextra)
+# bench_render: frame times of the reference shaders against TSM.
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE lucent::baker)
+target_compile_options(bench_render PRIVATE -Wall -Wextra)
 add_custom_target(run-bench
   COMMAND bench_load "${PROJECT_SOURCE_DIR}/samples" 9
   COMMAND bench_cells "${PROJECT_SOURCE_DIR}/samples" "${PROJECT_BINARY_DIR}/cgal-data" 3
   COMMAND bench_lut "${PROJECT_SOURCE_DIR}/samples" 3
   COMMAND bench_chords "${PROJECT_SOURCE_DIR}/samples" 3
-  DEPENDS bench_load bench_cells bench_lut bench_chords
+  COMMAND bench_render "${PROJECT_SOURCE_DIR}/samples" "${PROJECT_BINARY_DIR}" 3 15
+  DEPENDS bench_load bench_cells bench_lut bench_chords bench_render
   WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
   USES_TERMINAL
   COMMENT "Running benchmarks")

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -364,4 +365,26 @@ TEST_CASE("lucent bake writes baked glTF that validate, inspect and export read"
     CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.obj").exit_code == 1);
     CHECK(run_cli("bake '" + samples + "bottle.glb' -o '" + gltf + "' --tlut /tmp/elsewhere.tlut --resolution 8").exit_code == 1);
     CHECK(run_cli("bake '" + samples + "bottle.glb' -o /nonexistent/dir/x.glb --resolution 8").exit_code == 2);
+}
+
+TEST_CASE("lucent render writes PNG and EXR images and refuses bad options", "[cli]") {
+    const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-render";
+    const std::string glb = work + ".glb", png = work + ".png", exr = work + ".exr";
+    REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + glb + "' --resolution 10").exit_code == 0);
+    const Run r = run_cli("render '" + glb + "' -o '" + png + "' --size 64x48 --backend cpu --compare-exact");
+    REQUIRE(r.exit_code == 0);
+    CHECK(r.out.find("RMSE against exact") != std::string::npos);
+    std::FILE* f = std::fopen(png.c_str(), "rb");
+    REQUIRE(f != nullptr);
+    unsigned char head[8] = {0};
+    CHECK(std::fread(head, 1, 8, f) == 8);
+    std::fclose(f);
+    CHECK(std::memcmp(head, "\x89PNG\r\n\x1a\n", 8) == 0);
+    CHECK(run_cli("render '" + glb + "' -o '" + exr + "' --size 32x32 --method tsm --backend gl").exit_code == 0);
+    CHECK(run_cli("render '" + glb + "' -o '" + png + "' --method exact --backend gl").exit_code == 5);
+    CHECK(run_cli("render '" + glb + "' -o '" + png + "' --method fuzzy").exit_code == 1);
+    CHECK(run_cli("render '" + glb + "' -o '" + png + "' --size 0x10").exit_code == 1);
+    CHECK(run_cli("render '" + glb + "' -o '" + png + "' --light-dir 0,0,0").exit_code == 1);
+    CHECK(run_cli("render '" + glb + "' -o '" + work + ".bmp' --backend cpu --size 8x8").exit_code == 1);
+    CHECK(run_cli("render '" + samples + "bottle.glb' -o '" + png + "'").exit_code == 3);  // not baked
 }

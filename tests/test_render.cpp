@@ -7,6 +7,7 @@
 #include "lucent/baker/load.hpp"
 #include "lucent/baker/render.hpp"
 #include "lucent/baker/vec3.hpp"
+#include "lucent/baker/write.hpp"
 #include "lucent/lut.hpp"
 
 #include <CGAL/AABB_traits.h>
@@ -59,20 +60,6 @@ Agreement compare(const Image& a, const Image& b) {
     }
     r.within = double(good) / double(size_t(a.width) * a.height);
     return r;
-}
-
-// Over the pixels where either image is not black (the background is).
-double rmse(const Image& a, const Image& b) {
-    double sum = 0.0;
-    size_t n = 0;
-    for (size_t p = 0; p < size_t(a.width) * a.height; ++p) {
-        bool any = false;
-        for (size_t c = 0; c < 3; ++c) any = any || a.rgb[p * 3 + c] != 0.0f || b.rgb[p * 3 + c] != 0.0f;
-        if (!any) continue;
-        for (size_t c = 0; c < 3; ++c) sum += double(a.rgb[p * 3 + c] - b.rgb[p * 3 + c]) * double(a.rgb[p * 3 + c] - b.rgb[p * 3 + c]);
-        n += 3;
-    }
-    return n ? std::sqrt(sum / double(n)) : 0.0;
 }
 
 RenderView small_view() {
@@ -163,12 +150,42 @@ TEST_CASE("against the exact image the LUT beats translucent shadow maps on the 
         const Image tsm = render(*asset, view, RenderMethod::tsm, RenderBackend::cpu);
         for (const Image* im : {&exact, &lut, &fragment, &tsm})
             for (float v : im->rgb) REQUIRE((std::isfinite(v) && v >= 0.0f && v <= 1.0f));
-        const double lut_error = rmse(lut, exact), fragment_error = rmse(fragment, exact), tsm_error = rmse(tsm, exact);
+        const double lut_error = image_rmse(lut, exact), fragment_error = image_rmse(fragment, exact), tsm_error = image_rmse(tsm, exact);
         INFO("RMSE against exact: lut " << lut_error << ", lut-fragment " << fragment_error << ", tsm " << tsm_error);
-        // Per fragment the table beats TSM on both; per vertex it needs the
-        // bottle's dense tessellation (the cube's faces are two triangles).
+        // Both scenes put a cavity in the light's path, which TSM counts as
+        // material.
         CHECK(fragment_error < tsm_error);
-        if (std::string(name) == "bottle") CHECK(lut_error < tsm_error);
+        CHECK(lut_error < tsm_error);
     }
     CHECK_THROWS_AS(render(*load_render_asset(baked_sample("torus")), small_view(), RenderMethod::exact, RenderBackend::gl), Error);
+}
+
+TEST_CASE("extreme attenuation renders finite images that agree between GL and CPU", "[render]") {
+    // sigma = +inf (attenuation colour 0), huge sigma * d, sigma = 0.
+    Scene scene = load_scene(source_dir + "/samples/cube-cavity.glb");
+    REQUIRE(scene.materials.size() == 1);
+    scene.materials[0].attenuation_color = {0.0, 1.0, 1e-30};
+    scene.materials[0].attenuation_distance = 1e-6;
+    const std::string input = std::string(LUCENT_TEST_WORK_DIR) + "/render-extreme-input.glb";
+    const std::string out = std::string(LUCENT_TEST_WORK_DIR) + "/render-extreme.glb";
+    write_scene(scene, input);
+    const Scene extreme = load_scene(input);
+    write_baked_gltf(extreme, {test::bake(extreme, 12)}, out);
+    const auto asset = load_render_asset(out);
+    for (RenderMethod method : {RenderMethod::lut, RenderMethod::lut_fragment, RenderMethod::tsm}) {
+        INFO("method " << int(method));
+        const Image gl = render(*asset, small_view(), method, RenderBackend::gl);
+        const Image cpu = render(*asset, small_view(), method, RenderBackend::cpu);
+        size_t green = 0, red = 0;
+        for (size_t i = 0; i < gl.rgb.size(); ++i) {
+            REQUIRE(std::isfinite(gl.rgb[i]));
+            REQUIRE((gl.rgb[i] >= 0.0f && gl.rgb[i] <= 1.0f));
+            if (i % 3 == 1) green += gl.rgb[i] == 1.0f;  // sigma 0: no attenuation at all
+            // sigma inf: 0 or 1 per fragment (per vertex, interpolation blends them).
+            if (i % 3 == 0) red += gl.rgb[i] > 0.0f && gl.rgb[i] < 1.0f;
+        }
+        CHECK(green > 1000);
+        if (method == RenderMethod::lut_fragment) CHECK(red == 0);
+        CHECK(compare(gl, cpu).within >= 0.995);
+    }
 }

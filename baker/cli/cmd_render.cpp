@@ -52,8 +52,13 @@ int run_render(const Args& args) {
     const Image image = render(*asset, view, method, backend_name == "gl" ? RenderBackend::gl : RenderBackend::cpu);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     write_image(image, out);
-    std::printf("%s: %ux%u, method %s, backend %s, %.3f s\n", out.c_str(), image.width, image.height, method_name.c_str(),
+    std::printf("%s: %ux%u, method %s, backend %s, %.3f s", out.c_str(), image.width, image.height, method_name.c_str(),
                 backend_name.c_str(), seconds);
+    if (args.has("compare-exact")) {
+        const Image exact = method == RenderMethod::exact ? image : render(*asset, view, RenderMethod::exact, RenderBackend::cpu);
+        std::printf(", RMSE against exact %.5f", image_rmse(image, exact));
+    }
+    std::printf("\n");
     return 0;
 }
 
@@ -63,7 +68,7 @@ const Command render_command = {
     "render",
     "render a baked asset lit through its thickness table (or by TSM, exact, Lambert)",
     "FILE.glb -o OUT.png|OUT.exr [--backend gl|cpu] [--method lut|lut-fragment|tsm|exact|lambert]\n"
-    "       [--light-dir X,Y,Z] [--view X,Y,Z] [--size WxH] [--light-size N]",
+    "       [--light-dir X,Y,Z] [--view X,Y,Z] [--size WxH] [--light-size N] [--compare-exact]",
     "Renders the baked meshes of FILE (a baked .glb or .gltf) under one\n"
     "directional light: each pixel is the light transmitted through the object,\n"
     "T = exp(-sum_k sigma_k d_k) with sigma from KHR_materials_volume. lut reads\n"
@@ -83,6 +88,7 @@ const Command render_command = {
         {"view", 0, "X,Y,Z", "direction from the object to the camera (default 0,0.2,1)"},
         {"size", 0, "WxH", "image size (default 512x512)"},
         {"light-size", 0, "N", "light-view pass texels per side (default 1024)"},
+        {"compare-exact", 0, "", "also render the exact image and print this image's RMSE against it"},
         {"threads", 'j', "K", "worker threads of the cpu backend (default: all cores)"},
     },
     1, 1, run_render};

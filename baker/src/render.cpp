@@ -369,7 +369,9 @@ std::array<float, 3> vertex_colour(const RenderAsset& asset, const ViewSetup& s,
         for (size_t c = 0; c < 3; ++c) t[c] = transmittance(table.sigma[0][c], d);
         return t;
     }
-    const uint32_t entry = light.cell_plus_one[texel] == 0 ? no_cell : light.cell_plus_one[texel] - 1;
+    // An uncovered texel: the vertex is on the light view's silhouette, lit
+    // at grazing incidence; the light enters at the vertex (shade.vert).
+    const uint32_t entry = light.cell_plus_one[texel] == 0 ? p.cells[vertex] : light.cell_plus_one[texel] - 1;
     return lut_transmittance(table, entry, p.cells[vertex], inst.world);
 }
 
@@ -422,8 +424,9 @@ Image render_cpu(const RenderAsset& asset, const RenderView& view, RenderMethod 
                 if (method == RenderMethod::lut_fragment) {
                     // shade.frag's per-fragment lookup.
                     const size_t texel = size_t(light_texel(a[4], light.size)) * light.size + size_t(light_texel(a[3], light.size));
-                    const uint32_t entry = light.cell_plus_one[texel] == 0 ? no_cell : light.cell_plus_one[texel] - 1;
-                    const auto t = lut_transmittance(table, entry, cell_at_point(table, {a[0], a[1], a[2]}), inst.world);
+                    const uint32_t cell = cell_at_point(table, {a[0], a[1], a[2]});
+                    const uint32_t entry = light.cell_plus_one[texel] == 0 ? cell : light.cell_plus_one[texel] - 1;
+                    const auto t = lut_transmittance(table, entry, cell, inst.world);
                     for (size_t c = 0; c < 3; ++c) rows[i * 3 + c] = t[c];
                 } else if (method == RenderMethod::exact) {
                     hit[i] = {a[0], a[1], a[2]};
@@ -533,6 +536,23 @@ Image render(const RenderAsset& asset, const RenderView& view, RenderMethod meth
         return render_gl(asset, view, method);
     }
     return render_cpu(asset, view, method);
+}
+
+double image_rmse(const Image& a, const Image& b) {
+    if (a.width != b.width || a.height != b.height) throw Error(Status::usage, "image_rmse: the images differ in size");
+    double sum = 0.0;
+    size_t n = 0;
+    for (size_t p = 0; p < size_t(a.width) * a.height; ++p) {
+        bool any = false;
+        for (size_t c = 0; c < 3; ++c) any = any || a.rgb[p * 3 + c] != 0.0f || b.rgb[p * 3 + c] != 0.0f;
+        if (!any) continue;
+        for (size_t c = 0; c < 3; ++c) {
+            const double d = double(a.rgb[p * 3 + c]) - double(b.rgb[p * 3 + c]);
+            sum += d * d;
+        }
+        n += 3;
+    }
+    return n ? std::sqrt(sum / double(n)) : 0.0;
 }
 
 void write_image(const Image& image, const std::string& path) {

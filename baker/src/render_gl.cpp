@@ -14,6 +14,8 @@
 #include <GL/glext.h>
 
 #include <algorithm>
+#include <chrono>
+#include <initializer_list>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -236,14 +238,15 @@ GLuint texture_2d(GLenum format, int w, int h) {
 
 
 // The GL state of one render: programs, the asset's textures and buffers,
-// and the light pass's targets.
+// and the targets of both passes.
 struct GlRender {
     GlContext context;
     ViewSetup s;
     GLuint light_program = 0, shade_program = 0;
     std::vector<TableTextures> tables;
     std::vector<PrimitiveBuffers> prims;
-    GLuint light_cells = 0, light_depth = 0, light_fbo = 0;
+    GLuint light_cells = 0, light_depth = 0, light_fbo = 0, colour = 0, fbo = 0;
+    int light_size = 0, width = 0, height = 0;
 
     GlRender(const RenderAsset& asset, const RenderView& view) : s(view_setup(asset, view)) {
         light_program = program(shader_light_vert, shader_light_frag);
@@ -252,26 +255,40 @@ struct GlRender {
         for (const RenderPrimitive& p : asset.primitives) prims.push_back(upload_primitive(p));
         glEnable(GL_DEPTH_TEST);
         glDepthFunc(GL_LESS);
+        // The light pass: cell + 1 (R32UI) and depth (R32F).
+        light_size = int(view.light_size);
+        light_cells = texture_2d(GL_R32UI, light_size, light_size);
+        light_depth = texture_2d(GL_R32F, light_size, light_size);
+        light_fbo = framebuffer({light_cells, light_depth}, light_size, light_size);
+        // The shading pass into RGBA32F.
+        width = int(view.width);
+        height = int(view.height);
+        colour = texture_2d(GL_RGBA32F, width, height);
+        fbo = framebuffer({colour}, width, height);
     }
 
-    // The light pass: cell + 1 (R32UI) and depth (R32F), left bound.
-    void light_pass(const RenderAsset& asset, const RenderView& view, bool draw) {
-        const int ls = int(view.light_size);
-        light_cells = texture_2d(GL_R32UI, ls, ls);
-        light_depth = texture_2d(GL_R32F, ls, ls);
-        GLuint light_z = 0;
-        glGenRenderbuffers(1, &light_z);
-        glBindRenderbuffer(GL_RENDERBUFFER, light_z);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, ls, ls);
-        glGenFramebuffers(1, &light_fbo);
+    static GLuint framebuffer(std::initializer_list<GLuint> targets, int w, int h) {
+        GLuint z = 0, f = 0;
+        glGenRenderbuffers(1, &z);
+        glBindRenderbuffer(GL_RENDERBUFFER, z);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
+        glGenFramebuffers(1, &f);
+        glBindFramebuffer(GL_FRAMEBUFFER, f);
+        std::vector<GLenum> attachments;
+        for (GLuint t : targets) {
+            const GLenum a = GLenum(GL_COLOR_ATTACHMENT0 + attachments.size());
+            glFramebufferTexture2D(GL_FRAMEBUFFER, a, GL_TEXTURE_2D, t, 0);
+            attachments.push_back(a);
+        }
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, z);
+        glDrawBuffers(GLsizei(attachments.size()), attachments.data());
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) gl_unsupported("a framebuffer is incomplete");
+        return f;
+    }
+
+    void light_pass(const RenderAsset& asset, bool draw) {
         glBindFramebuffer(GL_FRAMEBUFFER, light_fbo);
-        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, light_cells, 0);
-        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, light_depth, 0);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, light_z);
-        const GLenum light_targets[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-        glDrawBuffers(2, light_targets);
-        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) gl_unsupported("the light pass's framebuffer is incomplete");
-        glViewport(0, 0, ls, ls);
+        glViewport(0, 0, light_size, light_size);
         const GLuint zero[4] = {0, 0, 0, 0};
         const GLfloat far_depth[4] = {2.0f * s.light_depth_scale, 0, 0, 0};
         glClearBufferuiv(GL_COLOR, 0, zero);
@@ -289,13 +306,50 @@ struct GlRender {
             glDrawElements(GL_TRIANGLES, prims[inst.primitive].count, GL_UNSIGNED_INT, nullptr);
         }
     }
+
+    void shading_pass(const RenderAsset& asset, RenderMethod method) {
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+        glViewport(0, 0, width, height);
+        const GLfloat black[4] = {0, 0, 0, 1};
+        glClearBufferfv(GL_COLOR, 0, black);
+        glClear(GL_DEPTH_BUFFER_BIT);
+        glUseProgram(shade_program);
+        glUniformMatrix4fv(at(shade_program, "uCamera"), 1, GL_FALSE, s.camera_matrix.data());
+        glUniformMatrix4fv(at(shade_program, "uLightMatrix"), 1, GL_FALSE, s.light_matrix.data());
+        glUniform3f(at(shade_program, "uLightDir"), s.light_dir[0], s.light_dir[1], s.light_dir[2]);
+        glUniform1i(at(shade_program, "uMethod"), method == RenderMethod::lut            ? 0
+                                                  : method == RenderMethod::tsm          ? 1
+                                                  : method == RenderMethod::lut_fragment ? 2
+                                                                                         : 3);
+        glUniform1i(at(shade_program, "uLightSize"), light_size);
+        glUniform1f(at(shade_program, "uLightDepthScale"), s.light_depth_scale);
+        for (const RenderInstance& inst : asset.instances) {
+            const RenderPrimitive& p = asset.primitives[inst.primitive];
+            set_table_uniforms(shade_program, asset.tables[p.table], tables[p.table]);
+            glActiveTexture(GL_TEXTURE3);
+            glBindTexture(GL_TEXTURE_2D, light_cells);
+            glUniform1i(at(shade_program, "uLightCells"), 3);
+            glActiveTexture(GL_TEXTURE4);
+            glBindTexture(GL_TEXTURE_2D, light_depth);
+            glUniform1i(at(shade_program, "uLightDepth"), 4);
+            glUniformMatrix4fv(at(shade_program, "uModel"), 1, GL_FALSE, model_matrix(inst.world).data());
+            glBindVertexArray(prims[inst.primitive].vao);
+            glDrawElements(GL_TRIANGLES, prims[inst.primitive].count, GL_UNSIGNED_INT, nullptr);
+        }
+    }
+
+    // One frame: the light pass (none for lambert), then the shading pass.
+    void frame(const RenderAsset& asset, RenderMethod method) {
+        light_pass(asset, method != RenderMethod::lambert);
+        shading_pass(asset, method);
+    }
 };
 
 }  // namespace
 
 LightPass light_pass_gl(const RenderAsset& asset, const RenderView& view) {
     GlRender gl(asset, view);
-    gl.light_pass(asset, view, true);
+    gl.light_pass(asset, true);
     LightPass out;
     out.size = view.light_size;
     const size_t n = size_t(out.size) * out.size;
@@ -312,55 +366,11 @@ LightPass light_pass_gl(const RenderAsset& asset, const RenderView& view) {
 
 Image render_gl(const RenderAsset& asset, const RenderView& view, RenderMethod method) {
     GlRender gl(asset, view);
-    const ViewSetup& s = gl.s;
-    gl.light_pass(asset, view, method != RenderMethod::lambert);
-    const GLuint shade_program = gl.shade_program, light_cells = gl.light_cells, light_depth = gl.light_depth;
-    const int ls = int(view.light_size);
-    const std::vector<TableTextures>& tables = gl.tables;
-    const std::vector<PrimitiveBuffers>& prims = gl.prims;
-
-    // The shading pass into RGBA32F.
-    const int w = int(view.width), h = int(view.height);
-    const GLuint colour = texture_2d(GL_RGBA32F, w, h);
-    GLuint z = 0, fbo = 0;
-    glGenRenderbuffers(1, &z);
-    glBindRenderbuffer(GL_RENDERBUFFER, z);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
-    glGenFramebuffers(1, &fbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, colour, 0);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, z);
-    const GLenum target = GL_COLOR_ATTACHMENT0;
-    glDrawBuffers(1, &target);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) gl_unsupported("the shading framebuffer is incomplete");
-    glViewport(0, 0, w, h);
-    const GLfloat black[4] = {0, 0, 0, 1};
-    glClearBufferfv(GL_COLOR, 0, black);
-    glClear(GL_DEPTH_BUFFER_BIT);
-    glUseProgram(shade_program);
-    glUniformMatrix4fv(at(shade_program, "uCamera"), 1, GL_FALSE, s.camera_matrix.data());
-    glUniformMatrix4fv(at(shade_program, "uLightMatrix"), 1, GL_FALSE, s.light_matrix.data());
-    glUniform3f(at(shade_program, "uLightDir"), s.light_dir[0], s.light_dir[1], s.light_dir[2]);
-    glUniform1i(at(shade_program, "uMethod"), method == RenderMethod::lut            ? 0
-                                              : method == RenderMethod::tsm          ? 1
-                                              : method == RenderMethod::lut_fragment ? 2
-                                                                                     : 3);
-    glUniform1i(at(shade_program, "uLightSize"), ls);
-    glUniform1f(at(shade_program, "uLightDepthScale"), s.light_depth_scale);
-    for (const RenderInstance& inst : asset.instances) {
-        const RenderPrimitive& p = asset.primitives[inst.primitive];
-        set_table_uniforms(shade_program, asset.tables[p.table], tables[p.table]);
-        glActiveTexture(GL_TEXTURE3);
-        glBindTexture(GL_TEXTURE_2D, light_cells);
-        glUniform1i(at(shade_program, "uLightCells"), 3);
-        glActiveTexture(GL_TEXTURE4);
-        glBindTexture(GL_TEXTURE_2D, light_depth);
-        glUniform1i(at(shade_program, "uLightDepth"), 4);
-        glUniformMatrix4fv(at(shade_program, "uModel"), 1, GL_FALSE, model_matrix(inst.world).data());
-        glBindVertexArray(prims[inst.primitive].vao);
-        glDrawElements(GL_TRIANGLES, prims[inst.primitive].count, GL_UNSIGNED_INT, nullptr);
-    }
+    gl.frame(asset, method);
+    const int w = gl.width, h = gl.height;
     std::vector<float> rgba(size_t(w) * size_t(h) * 4);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, gl.fbo);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
     glReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, rgba.data());
     if (glGetError() != GL_NO_ERROR) throw Error(Status::runtime, "OpenGL backend: a GL call failed");
     Image image;
@@ -372,6 +382,21 @@ Image render_gl(const RenderAsset& asset, const RenderView& view, RenderMethod m
             for (int c = 0; c < 3; ++c)
                 image.rgb[(size_t(h - 1 - y) * size_t(w) + size_t(x)) * 3 + size_t(c)] = rgba[(size_t(y) * size_t(w) + size_t(x)) * 4 + size_t(c)];
     return image;
+}
+
+std::vector<double> gl_frame_seconds(const RenderAsset& asset, const RenderView& view, RenderMethod method, int frames) {
+    if (method == RenderMethod::exact) throw Error(Status::unsupported, "exact has no GL frames");
+    GlRender gl(asset, view);
+    gl.frame(asset, method);  // warm-up: shader compilation, first uploads
+    glFinish();
+    std::vector<double> out;
+    for (int f = 0; f < frames; ++f) {
+        const auto start = std::chrono::steady_clock::now();
+        gl.frame(asset, method);
+        glFinish();
+        out.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    return out;
 }
 
 }  // namespace lucent

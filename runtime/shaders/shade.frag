@@ -17,7 +17,9 @@ void main() {
     if (uMethod == METHOD_LUT_FRAGMENT) {
         uint e = texelFetch(uLightCells, lightTexel(vLightClip, uLightSize), 0).r;
         uint c = cellOf(vMeshPosition);
-        color = lutTransmittance(e == 0u ? NO_CELL : e - 1u, c == 0u ? NO_CELL : c - 1u, mat3(uModel));
+        uint cell = c == 0u ? NO_CELL : c - 1u;
+        // An uncovered texel: on the light view's silhouette (see shade.vert).
+        color = lutTransmittance(e == 0u ? cell : e - 1u, cell, mat3(uModel));
     }
     oColor = vec4(color, 1.0);
 }

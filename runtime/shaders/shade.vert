@@ -40,7 +40,9 @@ void main() {
         float d = max((lc.z + 1.0) * uLightDepthScale - texelFetch(uLightDepth, lightTexel(lc.xy, uLightSize), 0).r, 0.0);
         vColor = d > 0.0 ? attenuate(uSigma[0] * d) : vec3(1.0);
     } else if (uMethod == METHOD_LUT) {
+        // An uncovered texel: the vertex is on the light view's silhouette,
+        // lit at grazing incidence, so the light enters at the vertex itself.
         uint e = texelFetch(uLightCells, lightTexel(lc.xy, uLightSize), 0).r;
-        vColor = lutTransmittance(e == 0u ? NO_CELL : e - 1u, aCell, mat3(uModel));
+        vColor = lutTransmittance(e == 0u ? aCell : e - 1u, aCell, mat3(uModel));
     }
 }

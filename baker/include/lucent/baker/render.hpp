@@ -85,6 +85,14 @@ void light_texel_ray(const RenderAsset& asset, const RenderView& view, uint32_t 
 // context can be created, and for exact on gl.
 Image render(const RenderAsset& asset, const RenderView& view, RenderMethod method, RenderBackend backend);
 
+// Root-mean-square difference per colour channel over the pixels where
+// either image is not black (the background is black in both).
+double image_rmse(const Image& a, const Image& b);
+
+// Seconds per frame (light pass + shading pass, to glFinish) of `frames`
+// frames on the gl backend, after one warm-up frame; for benchmarks.
+std::vector<double> gl_frame_seconds(const RenderAsset& asset, const RenderView& view, RenderMethod method, int frames);
+
 // PNG (8-bit, values clamped to [0, 1], no transfer curve) or EXR (float),
 // by extension. Throws Error(Status::io) / Error(Status::usage).
 void write_image(const Image& image, const std::string& path);

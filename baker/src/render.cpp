@@ -307,6 +307,52 @@ uint32_t cell_at_point(const RenderTable& table, const std::array<float, 3>& p) 
     return best;
 }
 
+// lut-fragment's blend across the cells around p, as blendedTransmittance()
+// in common.glsl: trilinear weights over the 2x2x2 voxels whose centres
+// enclose p, cells only, renormalized; fallback_cell when none is a cell.
+std::array<float, 3> blended_transmittance(const RenderTable& table, uint32_t entry, const std::array<float, 3>& p,
+                                           uint32_t fallback_cell, const Mat4& world) {
+    const LutGrid& g = table.lut.grid();
+    int base[3];
+    float f[3];
+    for (size_t a = 0; a < 3; ++a) {
+        const float u = (p[a] - float(g.origin[a])) / float(g.voxel_size) - 0.5f;
+        base[a] = int(std::floor(u));
+        f[a] = u - float(base[a]);
+    }
+    const uint32_t channels = table.lut.channel_count();
+    float d[16] = {0};
+    float total = 0.0f;
+    const auto& pe = table.lut.cells()[entry].point;
+    const float a3[3] = {float(pe[0]), float(pe[1]), float(pe[2])};
+    const float m[9] = {float(world[0]), float(world[1]), float(world[2]), float(world[4]), float(world[5]),
+                        float(world[6]), float(world[8]),  float(world[9]),  float(world[10])};
+    for (int corner = 0; corner < 8; ++corner) {
+        const int o[3] = {corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
+        const int x = base[0] + o[0], y = base[1] + o[1], z = base[2] + o[2];
+        if (x < 0 || y < 0 || z < 0 || x >= int(g.dims[0]) || y >= int(g.dims[1]) || z >= int(g.dims[2])) continue;
+        const uint32_t c = table.lut.cell_at({uint32_t(x), uint32_t(y), uint32_t(z)});
+        if (c == no_cell) continue;
+        float w3[3];
+        for (size_t a = 0; a < 3; ++a) w3[a] = o[a] ? f[a] : 1.0f - f[a];
+        const float w = w3[0] * w3[1] * w3[2];
+        if (!(w > 0.0f)) continue;
+        const auto& pc = table.lut.cells()[c].point;
+        const float b3[3] = {float(pc[0]), float(pc[1]), float(pc[2])};
+        for (uint32_t k = 0; k < channels; ++k) d[k] += w * world_thickness(table.lut.thickness(entry, c, k), m, a3, b3);
+        total += w;
+    }
+    if (!(total > 0.0f)) return lut_transmittance(table, entry, fallback_cell, world);
+    for (uint32_t k = 0; k < channels; ++k) d[k] /= total;
+    std::array<float, 3> t{};
+    float sigma[16];
+    for (size_t c = 0; c < 3; ++c) {
+        for (uint32_t k = 0; k < channels; ++k) sigma[k] = table.sigma[k][c];
+        t[c] = transmittance(sigma, d, channels);
+    }
+    return t;
+}
+
 }  // namespace
 
 LightPass light_pass_cpu(const RenderAsset& asset, const RenderView& view) {
@@ -426,7 +472,8 @@ Image render_cpu(const RenderAsset& asset, const RenderView& view, RenderMethod 
                     const size_t texel = size_t(light_texel(a[4], light.size)) * light.size + size_t(light_texel(a[3], light.size));
                     const uint32_t cell = cell_at_point(table, {a[0], a[1], a[2]});
                     const uint32_t entry = light.cell_plus_one[texel] == 0 ? cell : light.cell_plus_one[texel] - 1;
-                    const auto t = lut_transmittance(table, entry, cell, inst.world);
+                    const auto t = cell == no_cell ? std::array<float, 3>{0, 0, 0}
+                                                   : blended_transmittance(table, entry, {a[0], a[1], a[2]}, cell, inst.world);
                     for (size_t c = 0; c < 3; ++c) rows[i * 3 + c] = t[c];
                 } else if (method == RenderMethod::exact) {
                     hit[i] = {a[0], a[1], a[2]};

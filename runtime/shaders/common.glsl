@@ -95,3 +95,38 @@ uint cellOf(vec3 p) {
 ivec2 lightTexel(vec2 clip, int size) {
     return clamp(ivec2(floor((clip * 0.5 + 0.5) * float(size))), ivec2(0), ivec2(size - 1));
 }
+
+// lut-fragment's thickness, blended across cells to hide their steps: the
+// chord from the entry cell to each of the up to 8 cells among the voxels
+// around p (the 2x2x2 block whose centres enclose p), weighted trilinearly
+// by p's place between those centres; voxels without a cell drop out and
+// the weights of the rest are renormalized. Falls back to fallbackCell
+// when no voxel of the block is a cell.
+vec3 blendedTransmittance(uint entry, vec3 p, uint fallbackCell, mat3 worldLinear) {
+    vec3 u = (p - uGridOrigin) / uVoxelSize - 0.5;
+    ivec3 base = ivec3(floor(u));
+    vec3 f = u - vec3(base);
+    float d[MAX_CHANNELS];
+    for (int k = 0; k < MAX_CHANNELS; ++k) d[k] = 0.0;
+    float total = 0.0;
+    for (int corner = 0; corner < 8; ++corner) {
+        ivec3 o = ivec3(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+        uint c = cellAt(base + o);
+        if (c == 0u) continue;
+        vec3 w3 = mix(vec3(1.0) - f, f, vec3(o));
+        float w = w3.x * w3.y * w3.z;
+        if (!(w > 0.0)) continue;
+        vec3 v = cellPoint(c - 1u) - cellPoint(entry);
+        float len = length(v);
+        float s = len > 0.0 ? length(worldLinear * v) / len : 1.0;
+        for (int k = 0; k < uChannels; ++k) d[k] += w * lutThickness(entry, c - 1u, k) * s;
+        total += w;
+    }
+    if (!(total > 0.0)) return lutTransmittance(entry, fallbackCell, worldLinear);
+    vec3 tau = vec3(0.0);
+    for (int k = 0; k < uChannels; ++k) {
+        float dk = d[k] / total;
+        if (dk > 0.0) tau += uSigma[k] * dk;
+    }
+    return attenuate(tau);
+}

@@ -1,6 +1,7 @@
 // Shading: the interpolated per-vertex colour, or for lut-fragment the
 // table between the light's entry cell at this fragment's light-view texel
-// and this fragment's own cell (cellOf() of its mesh-space point).
+// and the cells around this fragment's mesh-space point, blended
+// (blendedTransmittance() in common.glsl).
 const int METHOD_LUT_FRAGMENT = 2;
 
 uniform int uMethod;
@@ -19,7 +20,8 @@ void main() {
         uint c = cellOf(vMeshPosition);
         uint cell = c == 0u ? NO_CELL : c - 1u;
         // An uncovered texel: on the light view's silhouette (see shade.vert).
-        color = lutTransmittance(e == 0u ? cell : e - 1u, cell, mat3(uModel));
+        uint entry = e == 0u ? cell : e - 1u;
+        color = cell == NO_CELL ? vec3(0.0) : blendedTransmittance(entry, vMeshPosition, cell, mat3(uModel));
     }
     oColor = vec4(color, 1.0);
 }

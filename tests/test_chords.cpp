@@ -519,3 +519,99 @@ TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[c
     ::unsetenv("LUCENT_NO_AVX2");
     CHECK(wide.thickness == baseline.thickness);
 }
+
+TEST_CASE("two media: liquid filling the bottom of a hollow box, on its inner walls, each exact", "[chords][media]") {
+    // A: the walls of a hollow box (outer [-1,1]^3, cavity [-0.75,0.75]^3).
+    // B: a box filling the cavity's lower half, its faces coincident with
+    // five of the cavity's (the bottle's liquid on the glass, with boxes).
+    Primitive walls, liquid;
+    add_box(walls, {-1, -1, -1}, {1, 1, 1}, false);
+    add_box(walls, {-0.75, -0.75, -0.75}, {0.75, 0.75, 0.75}, true);
+    add_box(liquid, {-0.75, -0.75, -0.75}, {0.75, 0.0, 0.75}, false);
+    const CellsResult r = cells_of(scene_with({walls, liquid}), 16);
+    REQUIRE(r.solids.size() == 2);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    // The engine is exact on its lattice (2^29 steps across the grid, whose
+    // origin is not on 1/4): the shared faces move by under a step, which an
+    // oblique chord sees as about 1e-8 here.
+    const double tol = 1e-7 * diagonal(r);
+    const double w = 1.0 + 1e-12, c = 0.75, e = 1e-12;
+    const auto& cells = r.cells.cells;
+    size_t chords = 0, wrong = 0, through_liquid = 0;
+    for (auto ep : {Endpoints::surface, Endpoints::centre})
+        for (size_t j = 0; j < cells.size(); ++j)
+            for (size_t i = 0; i < j; i += 3) {
+                const Vec3& a = cells[i].endpoint(ep);
+                const Vec3& b = cells[j].endpoint(ep);
+                // A is the closed outer box less the open cavity; B is closed.
+                const double want_a = box_length(a, b, {-w, -w, -w}, {w, w, w}, false) -
+                                      box_length(a, b, {-c + e, -c + e, -c + e}, {c - e, c - e, c - e}, true);
+                const double want_b = box_length(a, b, {-c - e, -c - e, -c - e}, {c + e, e, c + e}, false);
+                double got[2] = {0, 0}, merged = 0;
+                tracer.thickness(a, b, false, got);
+                tracer.thickness(a, b, true, &merged);
+                ++chords;
+                through_liquid += want_b > 0.1;
+                wrong += std::fabs(got[0] - want_a) > tol || std::fabs(got[1] - want_b) > tol;
+                // The union: both, less what they share (the coincident faces).
+                wrong += merged > got[0] + got[1] + tol || merged < std::max(got[0], got[1]) - tol;
+            }
+    CAPTURE(chords, through_liquid);
+    CHECK(through_liquid > chords / 20);
+    CHECK(wrong == 0);
+}
+
+TEST_CASE("two media: a ball of B in a cube of A, sharing the cavity's faces, within the tessellation", "[chords][media]") {
+    // The cube-cavity sample is A; B is its cavity polyhedron turned outward.
+    Scene scene = make_sample("cube-cavity");
+    REQUIRE(scene.meshes[0].primitives.size() == 1);
+    Primitive ball = scene.meshes[0].primitives[0];
+    Primitive& cube = scene.meshes[0].primitives[0];
+    std::vector<uint32_t> kept;
+    for (size_t t = 0; t + 2 < cube.indices.size(); t += 3) {
+        const Vec3& v = cube.positions[cube.indices[t]];
+        const bool on_cube = std::fabs(v[0]) == 0.5 || std::fabs(v[1]) == 0.5 || std::fabs(v[2]) == 0.5;
+        if (on_cube) continue;
+        kept.insert(kept.end(), {cube.indices[t], cube.indices[t + 2], cube.indices[t + 1]});  // flipped: outward
+    }
+    ball.indices = kept;
+    Material b;
+    b.name = "ball";
+    b.has_volume = true;
+    scene.materials.push_back(b);
+    ball.material = int(scene.materials.size() - 1);
+    ball.source_index = 1;
+    scene.meshes[0].primitives.push_back(ball);
+    const CellsResult r = cells_of(scene, 20);
+    REQUIRE(r.solids.size() == 2);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    // The polyhedron lies between the balls of radius r_in (its faces'
+    // nearest distance to the centre) and 0.3 (its vertices).
+    const Solid& bs = *r.solid_ptrs[1];
+    double r_in = 0.3;
+    for (const auto& t : bs.triangles) {
+        const Vec3 &A = bs.points[t[0]], &B = bs.points[t[1]], &C = bs.points[t[2]];
+        const Vec3 n = cross(sub(B, A), sub(C, A));
+        if (length(n) > 0) r_in = std::min(r_in, std::fabs(dot(n, A)) / length(n));
+    }
+    REQUIRE(r_in > 0.29);
+    const double tol = 1e-7 * diagonal(r), w = 0.5 + 1e-12;
+    const auto& cells = r.cells.cells;
+    size_t chords = 0, wrong = 0;
+    for (size_t j = 0; j < cells.size(); ++j)
+        for (size_t i = 0; i < j; i += 7) {
+            const Vec3& a = cells[i].point;
+            const Vec3& q = cells[j].point;
+            const double box = box_length(a, q, {-w, -w, -w}, {w, w, w}, false);
+            const double in_ball_most = ball_length(a, q, 0.3), in_ball_least = ball_length(a, q, r_in);
+            double got[2] = {0, 0};
+            tracer.thickness(a, q, false, got);
+            ++chords;
+            wrong += got[1] > in_ball_most + tol || got[1] < in_ball_least - tol;
+            wrong += got[0] > box - in_ball_least + tol || got[0] < box - in_ball_most - tol;
+            // Together they fill the cube: A + B is the cube's length.
+            wrong += std::fabs(got[0] + got[1] - box) > tol;
+        }
+    CAPTURE(chords);
+    CHECK(wrong == 0);
+}

@@ -1,6 +1,7 @@
 // Rendering (render.hpp): the GL shaders against the CPU reference, the
 // light pass against ray casting, and what the methods must show.
 #include "bake.hpp"
+#include "shapes.hpp"
 
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/gltf_bake.hpp"
@@ -187,5 +188,48 @@ TEST_CASE("extreme attenuation renders finite images that agree between GL and C
         CHECK(green > 1000);
         if (method == RenderMethod::lut_fragment) CHECK(red == 0);
         CHECK(compare(gl, cpu).within >= 0.995);
+    }
+}
+
+TEST_CASE("five media take two RGBA texel groups in the GL table and still match the CPU", "[render][media]") {
+    Scene scene;
+    Mesh mesh;
+    mesh.name = "five";
+    for (int k = 0; k < 5; ++k) {
+        Material m;
+        m.name = "medium" + std::to_string(k);
+        m.has_volume = true;
+        m.has_transmission = true;
+        m.attenuation_color = {1.0 - 0.15 * k, 0.5 + 0.1 * k, 0.9};
+        m.attenuation_distance = 0.3 + 0.2 * k;
+        scene.materials.push_back(m);
+        Primitive p;
+        test::add_box(p, {-1.0 + 0.4 * k, -0.5, -0.5}, {-0.65 + 0.4 * k, 0.5, 0.5}, false);
+        p.material = k;
+        p.source_index = k;
+        mesh.primitives.push_back(p);
+    }
+    scene.meshes.push_back(mesh);
+    scene.instances.push_back(Instance{});
+    const std::string input = std::string(LUCENT_TEST_WORK_DIR) + "/render-five-input.glb";
+    const std::string out = std::string(LUCENT_TEST_WORK_DIR) + "/render-five.glb";
+    write_scene(scene, input);
+    const Scene loaded = load_scene(input);
+    const BakedTable table = test::bake(loaded, 20);
+    REQUIRE(table.channels.size() == 5);
+    write_baked_gltf(loaded, {table}, out);
+    const auto asset = load_render_asset(out);
+    RenderView view = small_view();
+    view.light_dir = {1.0, 0.2, -0.3};  // along the row of boxes: light crosses several media
+    view.view_dir = {-0.2, 0.1, 1.0};
+    for (RenderMethod method : {RenderMethod::lut, RenderMethod::lut_fragment}) {
+        const Image gl = render(*asset, view, method, RenderBackend::gl);
+        const Image cpu = render(*asset, view, method, RenderBackend::cpu);
+        const Agreement a = compare(gl, cpu);
+        INFO("method " << int(method) << ": within 2/255 " << a.within << ", max " << a.max_diff);
+        CHECK(a.within >= 0.995);
+        size_t attenuated = 0;
+        for (float v : cpu.rgb) attenuated += v > 0.0f && v < 0.9f;
+        CHECK(attenuated > 1000);
     }
 }

@@ -32,13 +32,33 @@ std::vector<std::string> exr_channel_names(const Lut& lut) {
     return names;
 }
 
+namespace {
+
+// Runs write(temp) and renames the temporary file over path, so a failed
+// write never leaves a partial image. Error(Status::io) on failure.
+template <class Write>
+void write_through_temp(const std::string& path, Write&& write) {
+    const std::string temp = path + ".tmp";
+    try {
+        write(temp);
+    } catch (const std::exception& e) {
+        std::remove(temp.c_str());
+        throw Error(Status::io, "cannot write '" + path + "': " + e.what());
+    }
+    if (std::rename(temp.c_str(), path.c_str()) != 0) {
+        std::remove(temp.c_str());
+        throw Error(Status::io, "cannot write '" + path + "'");
+    }
+}
+
+}  // namespace
+
 void write_lut_exr(const Lut& lut, const std::string& path) {
     const uint32_t m = lut.cell_count();
     const uint32_t channels = lut.channel_count();
     if (m == 0 || channels == 0) throw Error(Status::invalid_input, "the table is empty: no image to write");
     const std::vector<std::string> names = exr_channel_names(lut);
-    const std::string temp = path + ".tmp";
-    try {
+    write_through_temp(path, [&](const std::string& temp) {
         Imf::Header header{int(m), int(m)};
         header.compression() = Imf::ZIP_COMPRESSION;
         std::string original;
@@ -61,21 +81,13 @@ void write_lut_exr(const Lut& lut, const std::string& path) {
                 for (uint32_t x = 0; x < m; ++x) row[size_t(c) * m + x] = float(lut.thickness(x, y, c));
             file.writePixels(1);
         }
-    } catch (const std::exception& e) {
-        std::remove(temp.c_str());
-        throw Error(Status::io, "cannot write '" + path + "': " + e.what());
-    }
-    if (std::rename(temp.c_str(), path.c_str()) != 0) {
-        std::remove(temp.c_str());
-        throw Error(Status::io, "cannot write '" + path + "'");
-    }
+    });
 }
 
 void write_rgb_exr(uint32_t width, uint32_t height, const std::vector<float>& rgb, const std::string& path) {
     if (width == 0 || height == 0 || rgb.size() != size_t(width) * height * 3)
         throw Error(Status::runtime, "write_rgb_exr: the pixels do not match the size");
-    const std::string temp = path + ".tmp";
-    try {
+    write_through_temp(path, [&](const std::string& temp) {
         Imf::Header header{int(width), int(height)};
         header.compression() = Imf::ZIP_COMPRESSION;
         Imf::FrameBuffer frame;
@@ -88,14 +100,7 @@ void write_rgb_exr(uint32_t width, uint32_t height, const std::vector<float>& rg
         Imf::OutputFile file(temp.c_str(), header);
         file.setFrameBuffer(frame);
         file.writePixels(int(height));
-    } catch (const std::exception& e) {
-        std::remove(temp.c_str());
-        throw Error(Status::io, "cannot write '" + path + "': " + e.what());
-    }
-    if (std::rename(temp.c_str(), path.c_str()) != 0) {
-        std::remove(temp.c_str());
-        throw Error(Status::io, "cannot write '" + path + "'");
-    }
+    });
 }
 
 }  // namespace lucent

@@ -156,12 +156,6 @@ ViewSetup view_setup(const RenderAsset& asset, const RenderView& view) {
                        float(p00 * cx[1]), float(p11 * cy[1]), float(p22 * back[1]), float(-back[1]),
                        float(p00 * cx[2]), float(p11 * cy[2]), float(p22 * back[2]), float(-back[2]),
                        float(p00 * tx), float(p11 * ty), float(p22 * tz + p32), float(-tz)};
-    s.eye = eye;
-    s.camera_x = cx;
-    s.camera_y = cy;
-    s.camera_back = back;
-    s.tan_half_fov = t;
-    s.aspect = aspect;
     return s;
 }
 

@@ -107,11 +107,11 @@ void nearest(GLenum target) {
     glTexParameteri(target, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
 }
 
-// Per-table textures: the packed LUT (2D array), the cell points, the 3D
-// cell-ID grid.
+// Per-table textures: the packed LUT (2D array, four channels per texel),
+// the cell points, the 3D cell-ID grid.
 struct TableTextures {
     GLuint lut = 0, points = 0, grid = 0;
-    int lut_width = 1, layers_per_channel = 1, points_width = 1;
+    int lut_width = 1, layers_per_group = 1, points_width = 1;
 };
 
 TableTextures upload_table(const RenderTable& table) {
@@ -121,22 +121,28 @@ TableTextures upload_table(const RenderTable& table) {
     // Layers of W x W texels; W at most 2048 (what GLES and WebGL2 guarantee).
     t.lut_width = int(std::min<uint64_t>(2048, std::max<uint64_t>(1, uint64_t(std::ceil(std::sqrt(double(count)))))));
     const uint64_t per_layer = uint64_t(t.lut_width) * uint64_t(t.lut_width);
-    t.layers_per_channel = int((count + per_layer - 1) / per_layer);
+    t.layers_per_group = int((count + per_layer - 1) / per_layer);
+    // Four channels per texel (RGBA), in groups of layers.
+    const uint32_t groups = (lut.channel_count() + 3) / 4;
     const bool wide = lut.bits() == 16;
+    const size_t bytes = wide ? 2 : 1;
     glGenTextures(1, &t.lut);
     glBindTexture(GL_TEXTURE_2D_ARRAY, t.lut);
-    glTexStorage3D(GL_TEXTURE_2D_ARRAY, 1, wide ? GL_R16UI : GL_R8UI, t.lut_width, t.lut_width,
-                   t.layers_per_channel * int(lut.channel_count()));
+    glTexStorage3D(GL_TEXTURE_2D_ARRAY, 1, wide ? GL_RGBA16UI : GL_RGBA8UI, t.lut_width, t.lut_width,
+                   t.layers_per_group * int(groups));
     nearest(GL_TEXTURE_2D_ARRAY);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    std::vector<uint8_t> layer(size_t(per_layer) * (wide ? 2 : 1));
-    for (uint32_t c = 0; c < lut.channel_count(); ++c)
-        for (int l = 0; l < t.layers_per_channel; ++l) {
+    std::vector<uint8_t> layer(size_t(per_layer) * 4 * bytes);
+    for (uint32_t g = 0; g < groups; ++g)
+        for (int l = 0; l < t.layers_per_group; ++l) {
             const uint64_t first = uint64_t(l) * per_layer, n = std::min(per_layer, count - first);
             std::fill(layer.begin(), layer.end(), 0);
-            std::memcpy(layer.data(), static_cast<const uint8_t*>(lut.codes(c)) + first * (wide ? 2 : 1), size_t(n) * (wide ? 2 : 1));
-            glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, int(c) * t.layers_per_channel + l, t.lut_width, t.lut_width, 1,
-                            GL_RED_INTEGER, wide ? GL_UNSIGNED_SHORT : GL_UNSIGNED_BYTE, layer.data());
+            for (uint32_t m = 0; m < 4 && g * 4 + m < lut.channel_count(); ++m) {
+                const uint8_t* codes = static_cast<const uint8_t*>(lut.codes(g * 4 + m)) + first * bytes;
+                for (uint64_t k = 0; k < n; ++k) std::memcpy(&layer[size_t((k * 4 + m) * bytes)], codes + k * bytes, bytes);
+            }
+            glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, int(g) * t.layers_per_group + l, t.lut_width, t.lut_width, 1,
+                            GL_RGBA_INTEGER, wide ? GL_UNSIGNED_SHORT : GL_UNSIGNED_BYTE, layer.data());
         }
     // Cell points, RGBA32F.
     const uint32_t m = lut.cell_count();
@@ -210,7 +216,7 @@ void set_table_uniforms(GLuint p, const RenderTable& table, const TableTextures&
     glBindTexture(GL_TEXTURE_3D, tex.grid);
     glUniform1i(at(p, "uCellGrid"), 2);
     glUniform1i(at(p, "uLutWidth"), tex.lut_width);
-    glUniform1i(at(p, "uLayersPerChannel"), tex.layers_per_channel);
+    glUniform1i(at(p, "uLayersPerGroup"), tex.layers_per_group);
     glUniform1i(at(p, "uPointsWidth"), tex.points_width);
     const uint32_t channels = table.lut.channel_count();
     glUniform1i(at(p, "uChannels"), GLint(channels));

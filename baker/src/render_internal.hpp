@@ -49,8 +49,6 @@ struct ViewSetup {
     std::array<float, 3> light_dir{};       // towards the light, unit
     Vec3 light_u{}, light_v{};              // the light view's x and y axes (world)
     float light_depth_scale = 1.0f;         // world units per unit of light clip z
-    Vec3 eye{}, camera_x{}, camera_y{}, camera_back{};
-    double tan_half_fov = 0.0, aspect = 1.0;
 };
 
 ViewSetup view_setup(const RenderAsset& asset, const RenderView& view);

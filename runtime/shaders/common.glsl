@@ -5,11 +5,13 @@
 const uint NO_CELL = 0xFFFFFFFFu;
 const int MAX_CHANNELS = 16;
 
-// The packed codes: channel c's texel k at (k % W, (k / W) % W) of layer
-// c * uLayersPerChannel + k / (W * W); R8UI or R16UI.
+// The packed codes, four channels per texel: channels 4g..4g+3 of entry k
+// in the RGBA components of texel (k % W, (k / W) % W) of layer
+// g * uLayersPerGroup + k / (W * W); RGBA8UI or RGBA16UI. One fetch reads
+// four media.
 uniform highp usampler2DArray uLut;
 uniform int uLutWidth;
-uniform int uLayersPerChannel;
+uniform int uLayersPerGroup;
 uniform int uChannels;
 uniform float uScale[MAX_CHANNELS];   // thickness per code step, mesh units
 uniform vec3 uSigma[MAX_CHANNELS];    // per colour, per world unit (may be +inf)
@@ -23,11 +25,11 @@ uint packedIndex(uint i, uint j) {
     return hi * (hi + 1u) / 2u + lo;
 }
 
-float lutThickness(uint i, uint j, int c) {
+// The codes of chord (i, j) for channels 4g..4g+3.
+uvec4 lutCodes(uint i, uint j, int g) {
     uint k = packedIndex(i, j);
     uint w = uint(uLutWidth);
-    ivec3 t = ivec3(int(k % w), int((k / w) % w), c * uLayersPerChannel + int(k / (w * w)));
-    return float(texelFetch(uLut, t, 0).r) * uScale[c];
+    return texelFetch(uLut, ivec3(int(k % w), int((k / w) % w), g * uLayersPerGroup + int(k / (w * w))), 0);
 }
 
 vec3 cellPoint(uint i) {
@@ -40,19 +42,35 @@ vec3 attenuate(vec3 tau) {
     return vec3(tau.x > 104.0 ? 0.0 : exp(-tau.x), tau.y > 104.0 ? 0.0 : exp(-tau.y), tau.z > 104.0 ? 0.0 : exp(-tau.z));
 }
 
+// World thickness of chord (entry, cell) per channel, added into d[]
+// with weight w: four channels per texture fetch.
+void addThickness(uint entry, uint cell, float w, mat3 worldLinear, inout float d[MAX_CHANNELS]) {
+    vec3 v = cellPoint(cell) - cellPoint(entry);
+    float len = length(v);
+    float s = len > 0.0 ? length(worldLinear * v) / len : 1.0;
+    for (int g = 0; g * 4 < uChannels; ++g) {
+        vec4 codes = vec4(lutCodes(entry, cell, g));
+        for (int m = 0; m < 4 && g * 4 + m < uChannels; ++m) d[g * 4 + m] += w * codes[m] * uScale[g * 4 + m] * s;
+    }
+}
+
+// exp(-sum_k sigma_{k,c} d_k) over the channels, terms with d = 0 adding
+// nothing whatever sigma is.
+vec3 transmittanceOf(float d[MAX_CHANNELS]) {
+    vec3 tau = vec3(0.0);
+    for (int k = 0; k < uChannels; ++k)
+        if (d[k] > 0.0) tau += uSigma[k] * d[k];
+    return attenuate(tau);
+}
+
 // T_c = exp(-sum_k sigma_{k,c} d_k), d_k in world units: the chord from
 // the entry cell to the shaded cell, scaled by the node's linear part.
 vec3 lutTransmittance(uint entry, uint cell, mat3 worldLinear) {
     if (entry == NO_CELL || cell == NO_CELL) return vec3(0.0);
-    vec3 v = cellPoint(cell) - cellPoint(entry);
-    float len = length(v);
-    float s = len > 0.0 ? length(worldLinear * v) / len : 1.0;
-    vec3 tau = vec3(0.0);
-    for (int k = 0; k < uChannels; ++k) {
-        float d = lutThickness(entry, cell, k) * s;
-        if (d > 0.0) tau += uSigma[k] * d;  // a term with d = 0 adds nothing, whatever sigma is
-    }
-    return attenuate(tau);
+    float d[MAX_CHANNELS];
+    for (int k = 0; k < MAX_CHANNELS; ++k) d[k] = 0.0;
+    addThickness(entry, cell, 1.0, worldLinear, d);
+    return transmittanceOf(d);
 }
 
 // The cell of a mesh-space surface point + 1 (0: none), as the runtime's
@@ -116,17 +134,10 @@ vec3 blendedTransmittance(uint entry, vec3 p, uint fallbackCell, mat3 worldLinea
         vec3 w3 = mix(vec3(1.0) - f, f, vec3(o));
         float w = w3.x * w3.y * w3.z;
         if (!(w > 0.0)) continue;
-        vec3 v = cellPoint(c - 1u) - cellPoint(entry);
-        float len = length(v);
-        float s = len > 0.0 ? length(worldLinear * v) / len : 1.0;
-        for (int k = 0; k < uChannels; ++k) d[k] += w * lutThickness(entry, c - 1u, k) * s;
+        addThickness(entry, c - 1u, w, worldLinear, d);
         total += w;
     }
     if (!(total > 0.0)) return lutTransmittance(entry, fallbackCell, worldLinear);
-    vec3 tau = vec3(0.0);
-    for (int k = 0; k < uChannels; ++k) {
-        float dk = d[k] / total;
-        if (dk > 0.0) tau += uSigma[k] * dk;
-    }
-    return attenuate(tau);
+    for (int k = 0; k < uChannels; ++k) d[k] /= total;
+    return transmittanceOf(d);
 }

@@ -220,6 +220,11 @@ TEST_CASE("baking a baked asset replaces the earlier bake instead of adding to i
     size_t used = 0;
     for (const Json& e : doc["extensionsUsed"]) used += e == thickness_lut_extension;
     CHECK(used == 1);
+    // The first bake's table and cell IDs are gone, not just unreferenced.
+    const Json first_doc = document_of(first);
+    CHECK(doc["bufferViews"].size() == first_doc["bufferViews"].size());
+    const size_t old_table = first_doc["extensions"][thickness_lut_extension]["tables"][0]["byteLength"].get<size_t>();
+    CHECK(slurp(second).size() <= slurp(first).size() - old_table + table.tlut.size() + 4096);
     const BakedAsset back = read_baked_gltf(second);
     CHECK(back.tables[0].tlut == table.tlut);
     CHECK(back.tables[0].primitives[0].cells == table.primitives[0].cells);

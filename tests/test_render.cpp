@@ -233,3 +233,31 @@ TEST_CASE("five media take two RGBA texel groups in the GL table and still match
         CHECK(attenuated > 1000);
     }
 }
+
+TEST_CASE("an instanced mesh is lit per instance, with its node's scale, the same on GL and CPU", "[render]") {
+    // The fixture's glass box is placed twice: at the origin, and at x = -2
+    // scaled by 2 (its thickness doubles in world units).
+    const Scene scene = load_scene(source_dir + "/tests/data/gltf/preserve/scene.gltf");
+    const std::string out = std::string(LUCENT_TEST_WORK_DIR) + "/render-instanced.glb";
+    write_baked_gltf(scene, {test::bake(scene, 16)}, out);
+    const auto asset = load_render_asset(out);
+    RenderView view = small_view();
+    view.width = 240;
+    for (RenderMethod method : {RenderMethod::lut, RenderMethod::lut_fragment, RenderMethod::tsm}) {
+        INFO("method " << int(method));
+        const Image gl = render(*asset, view, method, RenderBackend::gl);
+        const Image cpu = render(*asset, view, method, RenderBackend::cpu);
+        CHECK(compare(gl, cpu).within >= 0.995);
+    }
+    const Image exact = render(*asset, view, RenderMethod::exact, RenderBackend::cpu);
+    const Image fragment = render(*asset, view, RenderMethod::lut_fragment, RenderBackend::cpu);
+    // Both instances show; the table follows the exact image on each.
+    size_t left = 0, right = 0;
+    for (uint32_t y = 0; y < exact.height; ++y)
+        for (uint32_t x = 0; x < exact.width; ++x)
+            (x < exact.width / 2 ? left : right) += exact.rgb[(size_t(y) * exact.width + x) * 3] > 0.0f;
+    CHECK(left > 500);
+    CHECK(right > 200);
+    INFO("RMSE lut-fragment against exact: " << image_rmse(fragment, exact));
+    CHECK(image_rmse(fragment, exact) < 0.05);
+}

@@ -23,16 +23,6 @@ void throw_invalid(const std::string& path, LutResult r, const char* step) {
 const char* codec_name(uint32_t codec) { return codec == lut_codec_raw ? "raw" : codec == lut_codec_prans ? "prans" : "?"; }
 const char* endpoints_name(uint8_t e) { return e == lut_endpoints_surface ? "surface" : "center"; }
 
-// A baked glTF's table against what its extension says of it.
-void check_against_extension(const std::string& what, const BakedTable& table, const LutView& view) {
-    if (table.cell_count != view.cell_count)
-        throw Error(Status::invalid_input, what + ": cellCount is " + std::to_string(table.cell_count) + ", the .tlut holds " +
-                                               std::to_string(view.cell_count) + " cells");
-    if (table.channels.size() != view.channel_count)
-        throw Error(Status::invalid_input, what + ": " + std::to_string(table.channels.size()) + " channels declared, the .tlut holds " +
-                                               std::to_string(view.channel_count));
-}
-
 int run_validate(const Args& args) {
     const std::string& path = args.positional[0];
     const BakedAsset asset = read_tables(path);
@@ -46,7 +36,6 @@ int run_validate(const Args& args) {
         Lut lut;
         r = lut_decode(view, lut);
         if (r != LutResult::ok) throw_invalid(what, r, "decode");
-        if (gltf) check_against_extension(what, table, view);
         std::printf("%s: valid .tlut (format version %u): %u cells, %u channel(s), %u bits, %llu bytes", what.c_str(),
                     view.format_version, view.cell_count, view.channel_count, view.bits,
                     static_cast<unsigned long long>(view.file_bytes));

@@ -67,7 +67,7 @@ int run_render(const Args& args) {
 const Command render_command = {
     "render",
     "render a baked asset lit through its thickness table (or by TSM, exact, Lambert)",
-    "FILE.glb -o OUT.png|OUT.exr [--backend gl|cpu] [--method lut|lut-fragment|tsm|exact|lambert]\n"
+    "FILE.glb|FILE.gltf -o OUT.png|OUT.exr [--backend gl|cpu] [--method lut|lut-fragment|tsm|exact|lambert]\n"
     "       [--light-dir X,Y,Z] [--view X,Y,Z] [--size WxH] [--light-size N] [--compare-exact]",
     "Renders the baked meshes of FILE (a baked .glb or .gltf) under one\n"
     "directional light: each pixel is the light transmitted through the object,\n"
@@ -79,7 +79,8 @@ const Command render_command = {
     "exact ray-casts the exact thickness per pixel (ground truth, CPU only);\n"
     "lambert is plain diffuse shading. The gl backend runs runtime/shaders\n"
     "through EGL (Mesa's llvmpipe without a GPU); cpu is a software rasterizer\n"
-    "with the same equations.",
+    "with the same equations. Each instance is lit on its own (objects do not\n"
+    "shadow each other).",
     {
         {"output", 'o', "OUT", "the image: .png (8-bit, clamped) or .exr (float)"},
         {"backend", 0, "NAME", "gl (default) or cpu"},

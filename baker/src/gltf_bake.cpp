@@ -9,6 +9,7 @@
 #include "lucent/baker/load.hpp"
 #include "lucent/baker/lut.hpp"
 #include "lucent/baker/write.hpp"
+#include "lucent/lut.hpp"
 #include "lucent/packed.hpp"
 
 #include <draco/compression/decode.h>
@@ -30,7 +31,7 @@ using Json = nlohmann::ordered_json;
 constexpr const char* features_extension = "EXT_mesh_features";
 constexpr const char* cells_label = "lucent_cells";
 constexpr uint32_t null_feature_id = 65535;
-constexpr int component_ubyte = 5121, component_ushort = 5123, component_uint = 5125, component_float = 5126;
+constexpr int component_ushort = 5123, component_uint = 5125, component_float = 5126;
 constexpr int target_array_buffer = 34962;
 constexpr uint64_t max_input_bytes = uint64_t(2) << 30;
 
@@ -213,12 +214,25 @@ std::vector<std::string> merge_buffers(Document& doc, Output& out) {
     return warnings;
 }
 
-// Removes what an earlier bake added, so baking a baked asset replaces it.
-// The old tables' bufferViews and cell accessors stay (unreferenced): the
-// other indices of the document do not move.
-void strip_previous_bake(Json& json) {
-    if (json.contains("extensions") && json["extensions"].is_object()) json["extensions"].erase(thickness_lut_extension);
-    if (!json.contains("meshes") || !json["meshes"].is_array()) return;
+// Removes what an earlier bake added, so baking a baked asset replaces it,
+// and returns the bufferViews only it used: its tables' and its cell IDs'.
+// The old cell accessors stay (no index of the document moves) but lose
+// their data, so repack_views() can drop those views.
+std::set<size_t> strip_previous_bake(Json& json) {
+    std::set<size_t> orphans;
+    if (json.contains("extensions") && json["extensions"].is_object() && json["extensions"].contains(thickness_lut_extension)) {
+        const Json& root = json["extensions"][thickness_lut_extension];
+        if (root.is_object() && root.contains("tables") && root["tables"].is_array())
+            for (const Json& table : root["tables"])
+                if (table.is_object() && table.contains("bufferView") && table["bufferView"].is_number_unsigned())
+                    orphans.insert(table["bufferView"].get<size_t>());
+        json["extensions"].erase(thickness_lut_extension);
+    }
+    if (json.contains("extensionsRequired") && json["extensionsRequired"].is_array()) {
+        Json& required = json["extensionsRequired"];
+        required.erase(std::remove(required.begin(), required.end(), Json(thickness_lut_extension)), required.end());
+    }
+    if (!json.contains("meshes") || !json["meshes"].is_array()) return orphans;
     for (Json& mesh : json["meshes"]) {
         if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
         for (Json& prim : mesh["primitives"]) {
@@ -234,7 +248,19 @@ void strip_previous_bake(Json& json) {
                 if (set.is_object() && set.value("label", "") == cells_label && set.contains("attribute") &&
                     set["attribute"].is_number_unsigned()) {
                     const std::string name = "_FEATURE_ID_" + std::to_string(set["attribute"].get<uint64_t>());
-                    if (prim.contains("attributes") && prim["attributes"].is_object()) prim["attributes"].erase(name);
+                    if (prim.contains("attributes") && prim["attributes"].is_object() && prim["attributes"].contains(name)) {
+                        const Json& ref = prim["attributes"][name];
+                        if (ref.is_number_unsigned() && json.contains("accessors") && ref.get<size_t>() < json["accessors"].size()) {
+                            Json& acc = json["accessors"][ref.get<size_t>()];
+                            if (acc.is_object() && acc.contains("bufferView") && acc["bufferView"].is_number_unsigned())
+                                orphans.insert(acc["bufferView"].get<size_t>());
+                            if (acc.is_object()) {
+                                acc.erase("bufferView");
+                                acc.erase("byteOffset");
+                            }
+                        }
+                        prim["attributes"].erase(name);
+                    }
                     // A Draco primitive's stream keeps the old IDs; its map
                     // must no longer name them.
                     if (ext.contains("KHR_draco_mesh_compression") && ext["KHR_draco_mesh_compression"].contains("attributes"))
@@ -247,6 +273,7 @@ void strip_previous_bake(Json& json) {
             else ids = kept;
         }
     }
+    return orphans;
 }
 
 // The smallest n with _FEATURE_ID_n free on this primitive (in its
@@ -407,10 +434,9 @@ void for_each_view_ref(Json& json, F&& visit) {
     if (json.contains("accessors"))
         for (Json& acc : json["accessors"]) {
             ref(acc, "bufferView");
-            if (acc.contains("sparse")) {
-                ref(acc["sparse"]["indices"], "bufferView");
-                ref(acc["sparse"]["values"], "bufferView");
-            }
+            if (acc.contains("sparse") && acc["sparse"].is_object())
+                for (const char* part : {"indices", "values"})
+                    if (acc["sparse"].contains(part)) ref(acc["sparse"][part], "bufferView");
         }
     if (json.contains("images"))
         for (Json& image : json["images"]) ref(image, "bufferView");
@@ -428,10 +454,11 @@ void for_each_view_ref(Json& json, F&& visit) {
 // merged buffer, packed; empty when it has no bufferView or is sparse.
 std::vector<uint8_t> packed_elements(const Output& out, const Json& acc, size_t size) {
     if (!acc.contains("bufferView") || acc.contains("sparse")) return {};
-    const Json& view = out.json["bufferViews"][acc["bufferView"].get<size_t>()];
-    const uint64_t count = acc["count"].get<uint64_t>(), offset = view.value("byteOffset", uint64_t(0)) + acc.value("byteOffset", uint64_t(0));
-    const uint64_t stride = view.value("byteStride", uint64_t(0)) ? view["byteStride"].get<uint64_t>() : size;
-    const uint64_t end = view.value("byteOffset", uint64_t(0)) + view["byteLength"].get<uint64_t>();
+    // at(): a missing member throws (json::exception, reported as invalid input).
+    const Json& view = out.json.at("bufferViews").at(acc.at("bufferView").get<size_t>());
+    const uint64_t count = acc.at("count").get<uint64_t>(), offset = view.value("byteOffset", uint64_t(0)) + acc.value("byteOffset", uint64_t(0));
+    const uint64_t stride = view.value("byteStride", uint64_t(0)) ? view.at("byteStride").get<uint64_t>() : size;
+    const uint64_t end = view.value("byteOffset", uint64_t(0)) + view.at("byteLength").get<uint64_t>();
     if (count == 0 || end > out.bin.size() || offset + (count - 1) * stride + size > end) return {};
     std::vector<uint8_t> bytes(size_t(count * size));
     for (uint64_t i = 0; i < count; ++i) std::memcpy(&bytes[size_t(i * size)], &out.bin[size_t(offset + i * stride)], size);
@@ -482,15 +509,15 @@ std::string compress_primitive(Output& out, Json& prim, const std::vector<int>& 
     if (prim.value("mode", 4) != 4) return "it is not a triangle list";
     if (prim.contains("targets")) return "it has morph targets";
     Json& accessors = out.json["accessors"];
-    const uint64_t n = accessors[prim["attributes"]["POSITION"].get<size_t>()]["count"].get<uint64_t>();
+    const uint64_t n = accessors.at(prim.at("attributes").at("POSITION").get<size_t>()).at("count").get<uint64_t>();
     draco::Mesh mesh;
     mesh.set_num_points(uint32_t(n));
     Json ids = Json::object();
     for (auto it = prim["attributes"].begin(); it != prim["attributes"].end(); ++it) {
-        const Json& acc = accessors[it.value().get<size_t>()];
-        const int type = acc["componentType"].get<int>(), comps = type_components(acc.value("type", ""));
+        const Json& acc = accessors.at(it.value().get<size_t>());
+        const int type = acc.at("componentType").get<int>(), comps = type_components(acc.value("type", ""));
         const size_t size = component_bytes(type) * size_t(comps);
-        if (acc["count"].get<uint64_t>() != n || size == 0) return "attribute " + it.key() + " does not match POSITION";
+        if (acc.at("count").get<uint64_t>() != n || size == 0) return "attribute " + it.key() + " does not match POSITION";
         const std::vector<uint8_t> bytes = packed_elements(out, acc, size);
         if (bytes.empty()) return "attribute " + it.key() + " is sparse or has no bufferView";
         draco::GeometryAttribute ga;
@@ -502,11 +529,11 @@ std::string compress_primitive(Output& out, Json& prim, const std::vector<int>& 
     }
     std::vector<uint32_t> indices;
     if (prim.contains("indices")) {
-        const Json& acc = accessors[prim["indices"].get<size_t>()];
-        const int type = acc["componentType"].get<int>();
+        const Json& acc = accessors.at(prim["indices"].get<size_t>());
+        const int type = acc.at("componentType").get<int>();
         const std::vector<uint8_t> bytes = packed_elements(out, acc, component_bytes(type));
         if (bytes.empty()) return "its indices are sparse or have no bufferView";
-        for (size_t i = 0; i < acc["count"].get<size_t>(); ++i) {
+        for (size_t i = 0; i < acc.at("count").get<size_t>(); ++i) {
             uint32_t v = 0;
             std::memcpy(&v, &bytes[i * component_bytes(type)], component_bytes(type));
             if (v >= n) return "an index is out of range";
@@ -556,13 +583,16 @@ std::string compress_primitive(Output& out, Json& prim, const std::vector<int>& 
 }
 
 // Copies every bufferView still referenced into a new buffer (8-byte
-// aligned, in view order) and renumbers the references; with
-// drop_unreferenced false every view is kept.
-void repack_views(Output& out, bool drop_unreferenced) {
+// aligned, in view order) and renumbers the references. Unreferenced views
+// are dropped when drop_unreferenced is set, and the orphans (views only an
+// earlier bake used) always.
+void repack_views(Output& out, bool drop_unreferenced, const std::set<size_t>& orphans) {
     Json& json = out.json;
     if (!json.contains("bufferViews")) return;
     Json& views = json["bufferViews"];
-    std::vector<char> used(views.size(), drop_unreferenced ? 0 : 1);
+    std::vector<char> used(views.size(), 1);
+    for (size_t v = 0; v < views.size(); ++v)
+        if (drop_unreferenced || orphans.count(v)) used[v] = 0;
     for_each_view_ref(json, [&](Json& ref) {
         if (ref.get<size_t>() < used.size()) used[ref.get<size_t>()] = 1;
     });
@@ -580,14 +610,23 @@ void repack_views(Output& out, bool drop_unreferenced) {
         kept.push_back(view);
     }
     views = kept;
-    for_each_view_ref(json, [&](Json& ref) { ref = renumber[ref.get<size_t>()]; });
+    for_each_view_ref(json, [&](Json& ref) {
+        if (ref.get<size_t>() >= renumber.size()) invalid("a reference names bufferView " + std::to_string(ref.get<size_t>()) + ", which does not exist");
+        ref = renumber[ref.get<size_t>()];
+    });
     out.bin = std::move(bin);
 }
 
 // ---- Reading back -----------------------------------------------------------
 
-std::vector<uint32_t> read_cell_ids(const Document& doc, const Json& prim, uint64_t attribute, uint32_t cell_count,
+// The cells of a primitive from its feature ID set `set` (the extension's
+// rules: SCALAR UNSIGNED_SHORT or FLOAT, not normalized; the set's
+// nullFeatureId, when it has one, marks vertices without a cell).
+std::vector<uint32_t> read_cell_ids(const Document& doc, const Json& prim, const Json& set, uint32_t cell_count,
                                     const std::string& what) {
+    const uint64_t attribute = json_uint(set, "attribute", UINT64_MAX, what);
+    const bool has_null = set.contains("nullFeatureId");
+    const uint64_t null_id = json_uint(set, "nullFeatureId", 0, what);
     const std::string name = "_FEATURE_ID_" + std::to_string(attribute);
     if (!prim.contains("attributes") || !prim["attributes"].contains(name)) invalid(what + ": no " + name + " attribute");
     const uint64_t a = json_uint(prim["attributes"], name.c_str(), UINT64_MAX, what);
@@ -596,11 +635,12 @@ std::vector<uint32_t> read_cell_ids(const Document& doc, const Json& prim, uint6
     const Json& acc = accessors[size_t(a)];
     const uint64_t count = json_uint(acc, "count", 0, what), type = json_uint(acc, "componentType", 0, what);
     if (acc.value("type", "") != "SCALAR") invalid(what + ": " + name + " is not SCALAR");
-    if (type != uint64_t(component_ushort) && type != uint64_t(component_float) && type != uint64_t(component_ubyte))
-        invalid(what + ": " + name + " has componentType " + std::to_string(type) + " (UNSIGNED_BYTE, UNSIGNED_SHORT or FLOAT)");
+    if (type != uint64_t(component_ushort) && type != uint64_t(component_float))
+        invalid(what + ": " + name + " has componentType " + std::to_string(type) + " (the extension allows UNSIGNED_SHORT or FLOAT)");
+    if (acc.value("normalized", false)) invalid(what + ": " + name + " is normalized");
     std::vector<uint32_t> cells;
     auto take = [&](double v) {
-        if (type == uint64_t(component_float) ? v == 16777215.0 || v == double(null_feature_id) : v == double(null_feature_id)) {
+        if (has_null && v == double(null_id)) {
             cells.push_back(no_cell);
             return;
         }
@@ -632,15 +672,14 @@ std::vector<uint32_t> read_cell_ids(const Document& doc, const Json& prim, uint6
         return cells;
     }
     const ViewBytes v = view_bytes(doc, json_uint(acc, "bufferView", UINT64_MAX, what), what + " " + name);
-    const uint64_t size = type == uint64_t(component_ubyte) ? 1 : type == uint64_t(component_ushort) ? 2 : 4;
+    const uint64_t size = type == uint64_t(component_ushort) ? 2 : 4;
     const uint64_t stride = v.stride ? v.stride : size, offset = json_uint(acc, "byteOffset", 0, what);
     if (count > 0 && (offset > v.length || size > v.length - offset || (count - 1) > (v.length - offset - size) / stride))
         invalid(what + ": " + name + "'s " + std::to_string(count) + " values do not fit their bufferView");
     cells.reserve(size_t(count));
     for (uint64_t i = 0; i < count; ++i) {
         const uint8_t* p = v.data + offset + i * stride;
-        if (size == 1) take(p[0]);
-        else if (size == 2) take(double(uint32_t(p[0]) | uint32_t(p[1]) << 8));
+        if (size == 2) take(double(uint32_t(p[0]) | uint32_t(p[1]) << 8));
         else { float f; std::memcpy(&f, p, 4); take(f); }
     }
     return cells;
@@ -696,7 +735,7 @@ std::vector<std::string> write_baked(const Scene& scene, const std::vector<Baked
     Output out{json, {}};
     std::vector<std::string> warnings = merge_buffers(doc, out);
     doc.buffers.clear();
-    strip_previous_bake(json);
+    const std::set<size_t> orphans = strip_previous_bake(json);
 
     int default_medium = -2;  // not made yet
     Json table_list = Json::array();
@@ -773,7 +812,7 @@ std::vector<std::string> write_baked(const Scene& scene, const std::vector<Baked
     }
     // Bytes no bufferView covers are dropped; unreferenced views too, when
     // every extension's references are known.
-    repack_views(out, options.draco && known);
+    repack_views(out, options.draco && known, orphans);
 
     out.align(4);
     Json& buffers = json["buffers"];
@@ -833,6 +872,18 @@ BakedAsset read_baked(const std::string& path) {
             table.channels.push_back(channel);
         }
         if (table.channels.empty()) invalid(what + " has no channels");
+        // What the extension says of the table against the table's header.
+        // A table that does not parse is left to its reader, which names
+        // the spec's error (lucent validate).
+        LutView view;
+        if (lut_parse(table.tlut.data(), table.tlut.size(), view) == LutResult::ok) {
+            if (view.cell_count != table.cell_count)
+                invalid(what + ": cellCount is " + std::to_string(table.cell_count) + ", the .tlut holds " +
+                        std::to_string(view.cell_count) + " cells");
+            if (view.channel_count != table.channels.size())
+                invalid(what + ": " + std::to_string(table.channels.size()) + " channels declared, the .tlut holds " +
+                        std::to_string(view.channel_count));
+        }
         asset.tables.push_back(std::move(table));
     }
     const Json& meshes = json_array(json, "meshes");
@@ -846,14 +897,16 @@ BakedAsset read_baked(const std::string& path) {
             const uint64_t t = json_uint(ext, "table", UINT64_MAX, what), f = json_uint(ext, "featureId", UINT64_MAX, what);
             if (t >= asset.tables.size()) invalid(what + ": table " + std::to_string(t) + " does not exist");
             const Json* ids = nullptr;
-            if (prim["extensions"].contains(features_extension)) ids = &prim["extensions"][features_extension]["featureIds"];
+            const Json& pext = prim["extensions"];
+            if (pext.contains(features_extension) && pext[features_extension].is_object() &&
+                pext[features_extension].contains("featureIds"))
+                ids = &pext[features_extension]["featureIds"];
             if (!ids || !ids->is_array() || f >= ids->size()) invalid(what + ": featureId " + std::to_string(f) + " does not exist");
-            const uint64_t attribute = json_uint((*ids)[size_t(f)], "attribute", UINT64_MAX, what);
             BakedTable& table = asset.tables[size_t(t)];
             BakedPrimitive baked;
             baked.mesh = int(m);
             baked.primitive = int(p);
-            baked.cells = read_cell_ids(doc, prim, attribute, table.cell_count, what);
+            baked.cells = read_cell_ids(doc, prim, (*ids)[size_t(f)], table.cell_count, what);
             table.mesh = int(m);
             table.primitives.push_back(std::move(baked));
         }

@@ -269,8 +269,8 @@ void raster_triangle(const ClipVertex* v, uint32_t width, uint32_t height, std::
         }
 }
 
-// The light pass's cell at a mesh-space point, in float exactly as
-// light.frag finds it: the cell of the voxel floor((p - origin) / size +
+// The light pass's cell at a mesh-space point, in float as cellOf() in
+// common.glsl finds it: the cell of the voxel floor((p - origin) / size +
 // 2^-12),
 // else the nearest representative point among the 26 neighbours' cells.
 uint32_t cell_at_point(const RenderTable& table, const std::array<float, 3>& p) {
@@ -314,6 +314,7 @@ std::array<float, 3> blended_transmittance(const RenderTable& table, uint32_t en
         base[a] = int(std::floor(u));
         f[a] = u - float(base[a]);
     }
+    if (entry >= table.lut.cell_count()) return {0, 0, 0};
     const uint32_t channels = table.lut.channel_count();
     float d[16] = {0};
     float total = 0.0f;
@@ -349,14 +350,16 @@ std::array<float, 3> blended_transmittance(const RenderTable& table, uint32_t en
 
 }  // namespace
 
-LightPass light_pass_cpu(const RenderAsset& asset, const RenderView& view) {
+LightPass light_pass_cpu(const RenderAsset& asset, const RenderView& view, int only_instance) {
     const ViewSetup s = view_setup(asset, view);
     LightPass out;
     out.size = view.light_size;
     const size_t n = size_t(out.size) * out.size;
     out.cell_plus_one.assign(n, 0);
     std::vector<float> depth(n, 1.0f);
-    for (const RenderInstance& inst : asset.instances) {
+    for (size_t k = 0; k < asset.instances.size(); ++k) {
+        if (only_instance >= 0 && size_t(only_instance) != k) continue;
+        const RenderInstance& inst = asset.instances[k];
         const RenderPrimitive& p = asset.primitives[inst.primitive];
         const RenderTable& table = asset.tables[p.table];
         for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
@@ -426,14 +429,17 @@ Image render_cpu(const RenderAsset& asset, const RenderView& view, RenderMethod 
     std::vector<float> depth(size_t(view.width) * view.height, 1.0f);
     std::vector<float> rows(size_t(view.width) * view.height * 3, 0.0f);  // row 0 at the bottom
     std::vector<std::array<float, 3>> hit;  // exact: the world point per pixel
-    std::vector<int> hit_table;
+    std::vector<int> hit_instance;  // exact: the instance seen per pixel, -1 for none
     if (method == RenderMethod::exact) {
         hit.assign(size_t(view.width) * view.height, {0, 0, 0});
-        hit_table.assign(hit.size(), -1);
+        hit_instance.assign(hit.size(), -1);
     }
     const bool needs_light = method == RenderMethod::lut || method == RenderMethod::lut_fragment || method == RenderMethod::tsm;
-    const LightPass light = needs_light ? light_pass_cpu(asset, view) : LightPass{};
-    for (const RenderInstance& inst : asset.instances) {
+    for (size_t k = 0; k < asset.instances.size(); ++k) {
+        // Each instance is lit on its own: the light pass holds the cells of
+        // one object's table, so objects do not shadow each other.
+        const RenderInstance& inst = asset.instances[k];
+        const LightPass light = needs_light ? light_pass_cpu(asset, view, int(k)) : LightPass{};
         const RenderPrimitive& p = asset.primitives[inst.primitive];
         const RenderTable& table = asset.tables[p.table];
         std::vector<std::array<float, 3>> colours;
@@ -471,14 +477,14 @@ Image render_cpu(const RenderAsset& asset, const RenderView& view, RenderMethod 
                     for (size_t c = 0; c < 3; ++c) rows[i * 3 + c] = t[c];
                 } else if (method == RenderMethod::exact) {
                     hit[i] = {a[0], a[1], a[2]};
-                    hit_table[i] = int(&inst - asset.instances.data());
+                    hit_instance[i] = int(k);
                 } else {
                     for (size_t c = 0; c < 3; ++c) rows[i * 3 + c] = a[c];
                 }
             });
         }
     }
-    if (method == RenderMethod::exact) exact_pixels(asset, s, hit, hit_table, rows);
+    if (method == RenderMethod::exact) exact_pixels(asset, s, hit, hit_instance, rows);
     // Flip to row 0 at the top.
     for (uint32_t y = 0; y < view.height; ++y)
         std::copy_n(&rows[size_t(y) * view.width * 3], size_t(view.width) * 3,
@@ -556,7 +562,7 @@ void exact_pixels(const RenderAsset& asset, const ViewSetup& s, const std::vecto
 // ---- Output -------------------------------------------------------------------
 
 LightPass light_pass(const RenderAsset& asset, const RenderView& view, RenderBackend backend) {
-    return backend == RenderBackend::gl ? light_pass_gl(asset, view) : light_pass_cpu(asset, view);
+    return backend == RenderBackend::gl ? light_pass_gl(asset, view) : light_pass_cpu(asset, view, -1);
 }
 
 void light_texel_ray(const RenderAsset& asset, const RenderView& view, uint32_t x, uint32_t y, Vec3& origin, Vec3& direction) {

@@ -126,6 +126,11 @@ TableTextures upload_table(const RenderTable& table) {
     const uint32_t groups = (lut.channel_count() + 3) / 4;
     const bool wide = lut.bits() == 16;
     const size_t bytes = wide ? 2 : 1;
+    GLint max_layers = 0;
+    glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
+    if (int64_t(t.layers_per_group) * groups > max_layers)
+        gl_unsupported("the table needs " + std::to_string(int64_t(t.layers_per_group) * groups) +
+                       " texture layers, this GL offers " + std::to_string(max_layers));
     glGenTextures(1, &t.lut);
     glBindTexture(GL_TEXTURE_2D_ARRAY, t.lut);
     glTexStorage3D(GL_TEXTURE_2D_ARRAY, 1, wide ? GL_RGBA16UI : GL_RGBA8UI, t.lut_width, t.lut_width,
@@ -220,6 +225,7 @@ void set_table_uniforms(GLuint p, const RenderTable& table, const TableTextures&
     glUniform1i(at(p, "uPointsWidth"), tex.points_width);
     const uint32_t channels = table.lut.channel_count();
     glUniform1i(at(p, "uChannels"), GLint(channels));
+    glUniform1i(at(p, "uCellCount"), GLint(table.lut.cell_count()));
     float scale[16] = {0}, sigma[48] = {0};
     for (uint32_t c = 0; c < channels && c < 16; ++c) {
         scale[c] = float(table.lut.scale(c));
@@ -292,7 +298,8 @@ struct GlRender {
         return f;
     }
 
-    void light_pass(const RenderAsset& asset, bool draw) {
+    // The light pass of one instance (only_instance >= 0) or of all.
+    void light_pass(const RenderAsset& asset, bool draw, int only_instance) {
         glBindFramebuffer(GL_FRAMEBUFFER, light_fbo);
         glViewport(0, 0, light_size, light_size);
         const GLuint zero[4] = {0, 0, 0, 0};
@@ -304,7 +311,9 @@ struct GlRender {
         glUseProgram(light_program);
         glUniformMatrix4fv(at(light_program, "uLightMatrix"), 1, GL_FALSE, s.light_matrix.data());
         glUniform1f(at(light_program, "uLightDepthScale"), s.light_depth_scale);
-        for (const RenderInstance& inst : asset.instances) {
+        for (size_t k = 0; k < asset.instances.size(); ++k) {
+            if (only_instance >= 0 && size_t(only_instance) != k) continue;
+            const RenderInstance& inst = asset.instances[k];
             const RenderPrimitive& p = asset.primitives[inst.primitive];
             set_table_uniforms(light_program, asset.tables[p.table], tables[p.table]);
             glUniformMatrix4fv(at(light_program, "uModel"), 1, GL_FALSE, model_matrix(inst.world).data());
@@ -313,12 +322,17 @@ struct GlRender {
         }
     }
 
-    void shading_pass(const RenderAsset& asset, RenderMethod method) {
+    void clear_shading() {
         glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-        glViewport(0, 0, width, height);
         const GLfloat black[4] = {0, 0, 0, 1};
         glClearBufferfv(GL_COLOR, 0, black);
         glClear(GL_DEPTH_BUFFER_BIT);
+    }
+
+    // Draws one instance into the shading target, reading the light pass.
+    void shade_instance(const RenderAsset& asset, RenderMethod method, const RenderInstance& inst) {
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+        glViewport(0, 0, width, height);
         glUseProgram(shade_program);
         glUniformMatrix4fv(at(shade_program, "uCamera"), 1, GL_FALSE, s.camera_matrix.data());
         glUniformMatrix4fv(at(shade_program, "uLightMatrix"), 1, GL_FALSE, s.light_matrix.data());
@@ -329,7 +343,7 @@ struct GlRender {
                                                                                          : 3);
         glUniform1i(at(shade_program, "uLightSize"), light_size);
         glUniform1f(at(shade_program, "uLightDepthScale"), s.light_depth_scale);
-        for (const RenderInstance& inst : asset.instances) {
+        {
             const RenderPrimitive& p = asset.primitives[inst.primitive];
             set_table_uniforms(shade_program, asset.tables[p.table], tables[p.table]);
             glActiveTexture(GL_TEXTURE3);
@@ -344,10 +358,14 @@ struct GlRender {
         }
     }
 
-    // One frame: the light pass (none for lambert), then the shading pass.
+    // One frame: per instance, its light pass (none for lambert) and its
+    // shading. Each instance is lit on its own, as on the CPU backend.
     void frame(const RenderAsset& asset, RenderMethod method) {
-        light_pass(asset, method != RenderMethod::lambert);
-        shading_pass(asset, method);
+        clear_shading();
+        for (size_t k = 0; k < asset.instances.size(); ++k) {
+            light_pass(asset, method != RenderMethod::lambert, int(k));
+            shade_instance(asset, method, asset.instances[k]);
+        }
     }
 };
 
@@ -355,7 +373,7 @@ struct GlRender {
 
 LightPass light_pass_gl(const RenderAsset& asset, const RenderView& view) {
     GlRender gl(asset, view);
-    gl.light_pass(asset, true);
+    gl.light_pass(asset, true, -1);
     LightPass out;
     out.size = view.light_size;
     const size_t n = size_t(out.size) * out.size;

@@ -65,8 +65,9 @@ std::array<float, 3> lut_transmittance(const RenderTable& table, uint32_t entry,
 Image render_cpu(const RenderAsset& asset, const RenderView& view, RenderMethod method);
 // Throws Error(Status::unsupported) when no OpenGL 4.5 context can be made.
 Image render_gl(const RenderAsset& asset, const RenderView& view, RenderMethod method);
-// The light pass of each backend, read back.
-LightPass light_pass_cpu(const RenderAsset& asset, const RenderView& view);
+// The light pass of each backend, read back; the CPU's of one instance
+// (only_instance >= 0) or of all.
+LightPass light_pass_cpu(const RenderAsset& asset, const RenderView& view, int only_instance);
 LightPass light_pass_gl(const RenderAsset& asset, const RenderView& view);
 // The exact method's pixels: rows (row 0 at the bottom) from the visible
 // world point and instance of each pixel (-1: background).

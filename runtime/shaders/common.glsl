@@ -13,6 +13,7 @@ uniform highp usampler2DArray uLut;
 uniform int uLutWidth;
 uniform int uLayersPerGroup;
 uniform int uChannels;
+uniform int uCellCount;               // M: cell IDs are 0..M-1
 uniform float uScale[MAX_CHANNELS];   // thickness per code step, mesh units
 uniform vec3 uSigma[MAX_CHANNELS];    // per colour, per world unit (may be +inf)
 // Cell i's representative point (mesh units) at (i % W, i / W); RGBA32F.
@@ -66,19 +67,20 @@ vec3 transmittanceOf(float d[MAX_CHANNELS]) {
 // T_c = exp(-sum_k sigma_{k,c} d_k), d_k in world units: the chord from
 // the entry cell to the shaded cell, scaled by the node's linear part.
 vec3 lutTransmittance(uint entry, uint cell, mat3 worldLinear) {
-    if (entry == NO_CELL || cell == NO_CELL) return vec3(0.0);
+    if (entry >= uint(uCellCount) || cell >= uint(uCellCount)) return vec3(0.0);  // NO_CELL among them
     float d[MAX_CHANNELS];
     for (int k = 0; k < MAX_CHANNELS; ++k) d[k] = 0.0;
     addThickness(entry, cell, 1.0, worldLinear, d);
     return transmittanceOf(d);
 }
 
-// The cell of a mesh-space surface point + 1 (0: none), as the runtime's
-// cell_of(p): the cell of p's voxel, else the cell whose representative
+// The cell of a mesh-space surface point + 1 (0: none), following the
+// runtime's cell_of(p) in float: the cell of p's voxel, else the cell whose representative
 // point is nearest p among the 26 neighbours (ties: the lowest ID), since a
 // surface point can lie in a voxel between cells. A point on a voxel face
 // belongs to the voxel above it (the bake's half-open voxels); 2^-12 voxel
-// of slack keeps float rounding, about 1e-5 voxel, from moving it below.
+// of slack (the runtime's 2^-24 in double) keeps float rounding, about
+// 1e-5 voxel, from moving it below.
 uniform highp usampler3D uCellGrid;  // R32UI, cell ID + 1 per voxel, 0 where none
 uniform vec3 uGridOrigin;
 uniform float uVoxelSize;
@@ -121,6 +123,7 @@ ivec2 lightTexel(vec2 clip, int size) {
 // the weights of the rest are renormalized. Falls back to fallbackCell
 // when no voxel of the block is a cell.
 vec3 blendedTransmittance(uint entry, vec3 p, uint fallbackCell, mat3 worldLinear) {
+    if (entry >= uint(uCellCount)) return vec3(0.0);
     vec3 u = (p - uGridOrigin) / uVoxelSize - 0.5;
     ivec3 base = ivec3(floor(u));
     vec3 f = u - vec3(base);

@@ -82,12 +82,13 @@ struct GltfBakeOptions {
 };
 
 // Writes the baked asset to out_path (.glb or .gltf) through temporary files
-// renamed into place. Returns warnings (images kept external). Throws
+// renamed into place. Returns warnings (images kept external, primitives
+// written without Draco). Throws
 // Error(Status::usage) for a bad output or sidecar path, Error(Status::io)
 // when a file cannot be read or written, Error(Status::invalid_input) when
 // the input's buffers do not hold what its JSON declares, and
 // Error(Status::unsupported) for inputs the rewrite cannot keep intact
-// (EXT_meshopt_compression, more than 4 GiB).
+// (EXT_meshopt_compression; a .glb past the container's 4 GiB).
 std::vector<std::string> write_baked_gltf(const Scene& scene, const std::vector<BakedTable>& tables,
                                           const std::string& out_path, const GltfBakeOptions& options = {});
 
@@ -98,8 +99,10 @@ struct BakedAsset {
 };
 
 // Throws Error(Status::invalid_input) when the file is not a baked asset
-// (no EXT_mesh_thickness_lut) or its extension's references do not hold,
-// Error(Status::io) when it or a file it names cannot be read.
+// (no EXT_mesh_thickness_lut) or its extension's references do not hold
+// (among them: cellCount and the channel count against a table's header,
+// cell IDs below cellCount), Error(Status::io) when it or a file it names
+// cannot be read. A table's bytes are not decoded here.
 BakedAsset read_baked_gltf(const std::string& path);
 
 }  // namespace lucent

@@ -19,6 +19,8 @@
 //                 the visible point, against the triangles (ground truth)
 //   lambert       max(0, n . L), plain diffuse shading, for frame-time
 //                 comparisons
+// Each instance is lit on its own (its own light pass: objects do not
+// shadow each other, as the light pass holds one table's cells).
 // Two backends give the same image up to rasterization: `cpu` (a software
 // rasterizer following OpenGL's rules) and `gl` (OpenGL 4.5 through EGL:
 // Mesa's llvmpipe without a GPU). `exact` is CPU only.
@@ -66,9 +68,9 @@ struct RenderAsset;
 // Error(Status::io) when it cannot be read.
 std::shared_ptr<const RenderAsset> load_render_asset(const std::string& path);
 
-// The light-view pass as the CPU backend computes it: cell ID + 1 per texel
-// (0: no surface), light_size^2 texels, row 0 at the bottom as in GL; and
-// the light-view depth of each texel.
+// The light-view pass of every instance together, as a backend computes
+// it: cell ID + 1 per texel (0: no surface), light_size^2 texels, row 0 at
+// the bottom as in GL; and the light-view depth of each texel.
 struct LightPass {
     uint32_t size = 0;
     std::vector<uint32_t> cell_plus_one;

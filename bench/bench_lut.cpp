@@ -207,6 +207,23 @@ void run(const Table& t, int runs) {
     }
     libdeflate_free_compressor(dc);
     libdeflate_free_decompressor(dd);
+    // Channels together against apart: zstd -19 over the channels
+    // interleaved value by value (what one RGBA texel holds) against the
+    // channels one after another, to show what a joint codec could gain.
+    uint64_t z_interleaved = 0, z_concatenated = 0;
+    if (g_baselines && t.lut.channels.size() > 1) {
+        std::vector<std::vector<uint8_t>> raws;
+        for (size_t c = 0; c < t.lut.channels.size(); ++c) raws.push_back(packed_bytes(t.lut, c));
+        const size_t unit = t.lut.bits / 8, n = raws[0].size() / unit;
+        std::vector<uint8_t> inter, concat;
+        inter.reserve(raws[0].size() * raws.size());
+        for (size_t k = 0; k < n; ++k)
+            for (const auto& r : raws) inter.insert(inter.end(), r.begin() + long(k * unit), r.begin() + long((k + 1) * unit));
+        for (const auto& r : raws) concat.insert(concat.end(), r.begin(), r.end());
+        std::vector<uint8_t> z(ZSTD_compressBound(inter.size()));
+        z_interleaved = ZSTD_compress(z.data(), z.size(), inter.data(), inter.size(), 19);
+        z_concatenated = ZSTD_compress(z.data(), z.size(), concat.data(), concat.size(), 19);
+    }
 
     const double bpv = 8.0 * double(channel_bytes) / double(values);
     const double zbpv = 8.0 * double(zbytes) / double(values);
@@ -245,6 +262,10 @@ void run(const Table& t, int runs) {
                     ("near-lossless +-" + std::to_string(delta)).c_str(), 8.0 * double(nl.size()) / double(values),
                     double(nl.size()) / 1e6, "", raw_bytes / median(nd) / 1e6, double(nl.size()) / 1e6, worst);
     }
+    if (z_interleaved)
+        std::printf("  channels together vs apart (zstd -19): interleaved %.3f MB, one after another %.3f MB, each alone %.3f MB; "
+                    "lucent prans, each alone: %.3f MB\n",
+                    z_interleaved / 1e6, z_concatenated / 1e6, zbytes / 1e6, channel_bytes / 1e6);
     std::printf("  ratios: size lucent/zstd-19 %.3f, lucent/libdeflate-12 %.3f; decode speed lucent/zstd %.2f\n",
                 bpv / zbpv, bpv / dbpv, median(zdec) / median(dec));
     std::printf("  peak RSS so far %.0f MiB\n", peak_rss_mib());

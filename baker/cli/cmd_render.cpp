@@ -54,8 +54,14 @@ int run_render(const Args& args) {
     write_image(image, out);
     std::printf("%s: %ux%u, method %s, backend %s, %.3f s", out.c_str(), image.width, image.height, method_name.c_str(),
                 backend_name.c_str(), seconds);
+    if (args.has("exact-from") && !args.has("compare-exact")) throw Error(Status::usage, "--exact-from needs --compare-exact");
     if (args.has("compare-exact")) {
-        const Image exact = method == RenderMethod::exact ? image : render(*asset, view, RenderMethod::exact, RenderBackend::cpu);
+        // The ground truth of another bake of the same geometry, for a table
+        // whose own exact image is not the truth (media merged into one).
+        const auto truth = args.has("exact-from") ? load_render_asset(args.get("exact-from")) : asset;
+        const Image exact = method == RenderMethod::exact && !args.has("exact-from")
+                                ? image
+                                : render(*truth, view, RenderMethod::exact, RenderBackend::cpu);
         std::printf(", RMSE against exact %.5f", image_rmse(image, exact));
     }
     std::printf("\n");
@@ -68,7 +74,7 @@ const Command render_command = {
     "render",
     "render a baked asset lit through its thickness table (or by TSM, exact, Lambert)",
     "FILE.glb|FILE.gltf -o OUT.png|OUT.exr [--backend gl|cpu] [--method lut|lut-fragment|tsm|exact|lambert]\n"
-    "       [--light-dir X,Y,Z] [--view X,Y,Z] [--size WxH] [--light-size N] [--compare-exact]",
+    "       [--light-dir X,Y,Z] [--view X,Y,Z] [--size WxH] [--light-size N] [--compare-exact [--exact-from FILE]]",
     "Renders the baked meshes of FILE (a baked .glb or .gltf) under one\n"
     "directional light: each pixel is the light transmitted through the object,\n"
     "T = exp(-sum_k sigma_k d_k) with sigma from KHR_materials_volume. lut reads\n"
@@ -90,6 +96,7 @@ const Command render_command = {
         {"size", 0, "WxH", "image size (default 512x512)"},
         {"light-size", 0, "N", "light-view pass texels per side (default 1024)"},
         {"compare-exact", 0, "", "also render the exact image and print this image's RMSE against it"},
+        {"exact-from", 0, "FILE", "with --compare-exact: the exact image of this bake of the same geometry (e.g. separate media)"},
         {"threads", 'j', "K", "worker threads of the cpu backend (default: all cores)"},
     },
     1, 1, run_render};

@@ -615,3 +615,26 @@ TEST_CASE("two media: a ball of B in a cube of A, sharing the cavity's faces, wi
     CAPTURE(chords);
     CHECK(wrong == 0);
 }
+
+TEST_CASE("two media: each channel of the bottle is symmetric in its endpoints", "[chords][media]") {
+    const CellsResult r = cells_of(make_sample("bottle"), 24);
+    REQUIRE(r.solids.size() == 2);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    const auto& cells = r.cells.cells;
+    std::mt19937_64 rng(9);
+    double worst[2] = {0, 0};
+    size_t liquid = 0;
+    for (size_t k = 0; k < 3000; ++k) {
+        const Vec3& a = cells[rng() % cells.size()].point;
+        const Vec3& b = cells[rng() % cells.size()].point;
+        double x[2] = {0, 0}, y[2] = {0, 0};
+        tracer.thickness(a, b, false, x);
+        tracer.thickness(b, a, false, y);
+        for (int m = 0; m < 2; ++m) worst[m] = std::max(worst[m], std::fabs(x[m] - y[m]));
+        liquid += x[1] > 0.0;
+    }
+    CAPTURE(liquid);
+    CHECK(liquid > 300);  // the liquid channel is exercised, not all zero
+    CHECK(worst[0] <= 1e-12);
+    CHECK(worst[1] <= 1e-12);
+}

@@ -51,7 +51,8 @@ add_library(lucent_baker STATIC
   src/exr.cpp
   src/lut.cpp
   src/render.cpp
-  src/render_gl.cpp)
+  src/render_gl.cpp
+  src/accuracy.cpp)
 add_library(lucent::baker ALIAS lucent_baker)
 target_include_directories(lucent_baker PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                            PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
@@ -71,6 +72,7 @@ add_executable(lucent
   cli/cmd_lut.cpp
   cli/cmd_export.cpp
   cli/cmd_render.cpp
+  cli/cmd_study.cpp
   cli/common.cpp)
 target_link_libraries(lucent PRIVATE lucent::baker nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_options(lucent PRIVATE -Wall -Wextra)

@@ -388,3 +388,29 @@ TEST_CASE("lucent render writes PNG and EXR images and refuses bad options", "[c
     CHECK(run_cli("render '" + glb + "' -o '" + work + ".bmp' --backend cpu --size 8x8").exit_code == 1);
     CHECK(run_cli("render '" + samples + "bottle.glb' -o '" + png + "'").exit_code == 3);  // not baked
 }
+
+TEST_CASE("lucent study writes one CSV row and one JSON row per configuration", "[cli]") {
+    const std::string dir = std::string(LUCENT_TEST_WORK_DIR) + "/cli-study";
+    const Run r = run_cli("study '" + samples + "torus.glb' --out '" + dir +
+                          "' --resolutions 8,10 --bits 8 --endpoints surface,center --thickness voxel --lights 2");
+    REQUIRE(r.exit_code == 0);
+    CHECK(r.out.find("[paper]") != std::string::npos);
+    std::FILE* f = std::fopen((dir + "/study.json").c_str(), "rb");
+    REQUIRE(f != nullptr);
+    std::string text;
+    char buf[4096];
+    for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) text.append(buf, n);
+    std::fclose(f);
+    const nlohmann::json j = nlohmann::json::parse(text);
+    REQUIRE(j["rows"].size() == 4);  // 2 resolutions x 2 endpoints
+    CHECK(j["rows"][0]["lut"]["voxels"]["mean"].get<double>() >= 0.0);
+    CHECK(j["rows"][3]["paper_config"] == true);
+    f = std::fopen((dir + "/study.csv").c_str(), "rb");
+    REQUIRE(f != nullptr);
+    size_t lines = 0;
+    for (int c; (c = std::fgetc(f)) != EOF;) lines += c == '\n';
+    std::fclose(f);
+    CHECK(lines == 5);  // header + 4 rows
+    CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --bits 12").exit_code == 1);
+    CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --thickness fuzzy").exit_code == 1);
+}

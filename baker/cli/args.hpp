@@ -55,5 +55,6 @@ extern const Command export_command;
 extern const Command validate_command;
 extern const Command inspect_command;
 extern const Command render_command;
+extern const Command study_command;
 
 }  // namespace lucent::cli

@@ -15,7 +15,7 @@ using lucent::cli::Command;
 const Command* const commands[] = {&lucent::cli::check_command,    &lucent::cli::cells_command,
                                    &lucent::cli::bake_command,     &lucent::cli::validate_command,
                                    &lucent::cli::inspect_command,  &lucent::cli::export_command,
-                                   &lucent::cli::render_command,
+                                   &lucent::cli::render_command,   &lucent::cli::study_command,
                                    &lucent::cli::sample_command};
 
 void print_main_help() {

@@ -1,0 +1,169 @@
+// lucent study: the speed/accuracy trade of the bake's knobs, measured.
+#include "args.hpp"
+#include "common.hpp"
+
+#include "lucent/baker/accuracy.hpp"
+#include "lucent/baker/chords.hpp"
+#include "lucent/baker/error.hpp"
+#include "lucent/baker/load.hpp"
+#include "lucent/baker/lut.hpp"
+#include "lucent/baker/pipeline.hpp"
+#include "lucent/lut.hpp"
+#include "lucent/version.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+
+namespace lucent::cli {
+namespace {
+
+std::vector<std::string> split_list(const std::string& name, const std::string& value, const std::vector<std::string>& allowed) {
+    std::vector<std::string> out;
+    std::stringstream in(value);
+    for (std::string item; std::getline(in, item, ',');) {
+        if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), item) == allowed.end())
+            throw Error(Status::usage, "--" + name + ": '" + item + "' is not one of the allowed values");
+        out.push_back(item);
+    }
+    if (out.empty()) throw Error(Status::usage, "--" + name + " needs at least one value");
+    return out;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+nlohmann::ordered_json stats_json(const ErrorStats& s) { return {{"mean", s.mean}, {"p95", s.p95}, {"max", s.max}}; }
+
+int run_study(const Args& args) {
+    const std::string dir = args.get("out", "study");
+    std::vector<uint32_t> resolutions;
+    for (const std::string& r : split_list("resolutions", args.get("resolutions", "16,24,32,48,64"), {}))
+        resolutions.push_back(parse_uint("resolutions", r, 4, max_resolution));
+    const auto bits_list = split_list("bits", args.get("bits", "8,16"), {"8", "16"});
+    const auto endpoints_list = split_list("endpoints", args.get("endpoints", "surface,center"), {"surface", "center"});
+    const auto thickness_list = split_list("thickness", args.get("thickness", "exact,voxel"), {"exact", "voxel"});
+    AccuracyJob accuracy_job;
+    accuracy_job.light_directions = args.has("lights") ? parse_uint("lights", args.get("lights"), 1, 4096) : 16;
+    const auto threads = thread_limit_from(args);
+    if (::mkdir(dir.c_str(), 0777) != 0 && errno != EEXIST) throw Error(Status::io, "cannot create '" + dir + "'");
+
+    const Scene scene = load_scene(args.positional[0]);
+    CellsJob job = cells_job_from(args);
+    nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+    std::string csv =
+        "resolution,cells,thickness,endpoints,bits,paper_config,bake_seconds,peak_rss_mib,lut_bytes,bits_per_value,"
+        "lut_mean_voxels,lut_p95_voxels,lut_max_voxels,lut_mean_diagonal,lut_max_diagonal,lut_mean_transmittance,"
+        "lut_max_transmittance,tsm_mean_voxels,tsm_p95_voxels,tsm_max_voxels,tsm_mean_diagonal,tsm_mean_transmittance,"
+        "tsm_max_transmittance,samples\n";
+    for (uint32_t n : resolutions) {
+        job.resolution = n;
+        auto t0 = std::chrono::steady_clock::now();
+        const CellsResult r = run_to_cells(scene, job);
+        const double cells_seconds = seconds_since(t0);
+        std::vector<std::string> names;
+        accuracy_job.sigma.clear();
+        for (const Solid& s : r.solids) {
+            names.push_back(s.name);
+            std::array<double, 3> sigma{1.0, 1.0, 1.0};  // no attenuation given: 1 per mesh unit
+            if (s.material >= 0) {
+                const Material& m = scene.materials[size_t(s.material)];
+                std::array<double, 3> own{};
+                for (size_t c = 0; c < 3; ++c) own[c] = volume_sigma(float(m.attenuation_color[c]), float(m.attenuation_distance));
+                if (own[0] > 0 || own[1] > 0 || own[2] > 0) sigma = own;
+            }
+            accuracy_job.sigma.push_back(sigma);
+        }
+        (void)lut_cells(r.cells, Endpoints::surface);  // the format's limits
+        for (const std::string& thickness : thickness_list)
+            for (const std::string& ep_name : endpoints_list) {
+                ChordsJob cj;
+                cj.endpoints = ep_name == "surface" ? Endpoints::surface : Endpoints::centre;
+                t0 = std::chrono::steady_clock::now();
+                const ChordTable table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, cj) : voxel_chords(r.voxels, r.cells, cj);
+                const double chords_seconds = seconds_since(t0);
+                for (const std::string& bits_name : bits_list) {
+                    const uint32_t bits = bits_name == "8" ? 8 : 16;
+                    t0 = std::chrono::steady_clock::now();
+                    const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, cj.endpoints, table, bits, names));
+                    const double lut_seconds = seconds_since(t0);
+                    Lut lut;
+                    if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a studied table does not decode");
+                    const AccuracyReport a = measure_accuracy(r, lut, accuracy_job);
+                    const double seconds = cells_seconds + chords_seconds + lut_seconds;
+                    const uint64_t values = packed_count(lut.cell_count()) * lut.channel_count();
+                    const bool paper = thickness == "voxel" && ep_name == "center" && bits == 8;
+                    nlohmann::ordered_json row = {
+                        {"resolution", n}, {"cells", lut.cell_count()}, {"thickness", thickness}, {"endpoints", ep_name},
+                        {"bits", bits}, {"paper_config", paper}, {"bake_seconds", seconds}, {"peak_rss_mib", peak_rss_mib()},
+                        {"lut_bytes", bytes.size()}, {"bits_per_value", 8.0 * double(bytes.size()) / double(values)},
+                        {"samples", a.samples},
+                        {"lut", {{"voxels", stats_json(a.lut.voxels)}, {"diagonal", stats_json(a.lut.diagonal)},
+                                 {"transmittance", stats_json(a.lut.transmittance)}}},
+                        {"tsm", {{"voxels", stats_json(a.tsm.voxels)}, {"diagonal", stats_json(a.tsm.diagonal)},
+                                 {"transmittance", stats_json(a.tsm.transmittance)}}}};
+                    rows.push_back(row);
+                    char line[1024];
+                    std::snprintf(line, sizeof line,
+                                  "%u,%u,%s,%s,%u,%d,%.4f,%.1f,%zu,%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu\n",
+                                  n, lut.cell_count(), thickness.c_str(), ep_name.c_str(), bits, paper ? 1 : 0, seconds, peak_rss_mib(),
+                                  bytes.size(), 8.0 * double(bytes.size()) / double(values), a.lut.voxels.mean, a.lut.voxels.p95,
+                                  a.lut.voxels.max, a.lut.diagonal.mean, a.lut.diagonal.max, a.lut.transmittance.mean,
+                                  a.lut.transmittance.max, a.tsm.voxels.mean, a.tsm.voxels.p95, a.tsm.voxels.max, a.tsm.diagonal.mean,
+                                  a.tsm.transmittance.mean, a.tsm.transmittance.max, a.samples);
+                    csv += line;
+                    std::printf("N %3u %-5s %-7s %2u bits: %8.2f s, %10zu bytes, lut error mean %.4f max %.4f voxels (tsm %.4f)%s\n", n,
+                                thickness.c_str(), ep_name.c_str(), bits, seconds, bytes.size(), a.lut.voxels.mean, a.lut.voxels.max,
+                                a.tsm.voxels.mean, paper ? "  [paper]" : "");
+                    std::fflush(stdout);
+                }
+            }
+    }
+    nlohmann::ordered_json j;
+    j["lucent"] = LUCENT_VERSION_STRING;
+    j["input"] = args.positional[0];
+    j["light_directions"] = accuracy_job.light_directions;
+    j["metric"] = "../shared/DESIGN.md section 4: back-lit vertices, entry by ray cast, exact thickness against the triangles";
+    j["rows"] = rows;
+    const std::string json_text = j.dump(1) + "\n";
+    write_file_bytes(dir + "/study.json", std::vector<uint8_t>(json_text.begin(), json_text.end()));
+    write_file_bytes(dir + "/study.csv", std::vector<uint8_t>(csv.begin(), csv.end()));
+    std::printf("wrote %s/study.csv and %s/study.json (%zu configurations)\n", dir.c_str(), dir.c_str(), rows.size());
+    return 0;
+}
+
+}  // namespace
+
+const Command study_command = {
+    "study",
+    "measure the speed/accuracy trade of resolution, bits, endpoints and thickness",
+    "IN [--out DIR] [--resolutions 16,24,...] [--bits 8,16] [--endpoints surface,center]\n"
+    "       [--thickness exact,voxel] [--lights N]",
+    "Bakes IN for every combination of the knobs and measures each table by the\n"
+    "error metric of ../shared/DESIGN.md section 4: over N light directions and\n"
+    "every back-lit vertex, the table's thickness between the cells of the\n"
+    "entry point and the vertex against the exact thickness, in voxels, as a\n"
+    "fraction of the bounding-box diagonal and in transmittance (sigma from\n"
+    "KHR_materials_volume); translucent shadow maps on the same samples. Writes\n"
+    "DIR/study.csv and DIR/study.json with bake time, peak RSS and LUT bytes.\n"
+    "The paper's configuration (voxel, center, 8 bits) is marked.",
+    {
+        {"out", 'o', "DIR", "output folder (default: study)"},
+        {"resolutions", 0, "LIST", "voxels along the longest axis (default 16,24,32,48,64)"},
+        {"bits", 0, "LIST", "code bits (default 8,16)"},
+        {"endpoints", 0, "LIST", "surface and/or center (default both)"},
+        {"thickness", 0, "LIST", "exact and/or voxel (default both)"},
+        {"lights", 0, "N", "light directions of the metric (default 16)"},
+        {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},
+        {"mesh", 0, "INDEX", "the mesh to study when several have baked media"},
+        {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},
+        {"threads", 'j', "K", "worker threads (default: all cores)"},
+    },
+    1, 1, run_study};
+
+}  // namespace lucent::cli

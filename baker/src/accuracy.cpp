@@ -1,0 +1,141 @@
+#include "lucent/baker/accuracy.hpp"
+
+#include "lucent/baker/chords.hpp"
+#include "lucent/baker/vec3.hpp"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace lucent {
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Triangles = std::vector<K::Triangle_3>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>>>;
+
+ErrorStats stats_of(std::vector<double> e) {
+    ErrorStats s;
+    if (e.empty()) return s;
+    double sum = 0.0;
+    for (double v : e) sum += v;
+    s.mean = sum / double(e.size());
+    const size_t k = std::min(e.size() - 1, size_t(std::ceil(0.95 * double(e.size()))) - 1);
+    std::nth_element(e.begin(), e.begin() + long(k), e.end());
+    s.p95 = e[k];
+    s.max = *std::max_element(e.begin(), e.end());
+    return s;
+}
+
+struct Samples {
+    std::vector<double> lut_d, tsm_d, lut_t, tsm_t;
+};
+
+}  // namespace
+
+AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const AccuracyJob& job) {
+    AccuracyReport report;
+    report.light_directions = job.light_directions;
+    const uint32_t channels = lut.channel_count();
+    if (channels == 0 || lut.cell_count() == 0 || job.light_directions == 0) return report;
+    std::vector<std::array<double, 3>> sigma = job.sigma;
+    if (sigma.empty()) sigma.assign(channels, {1.0, 1.0, 1.0});
+    sigma.resize(channels, {1.0, 1.0, 1.0});
+    const bool merged = channels == 1 && r.solids.size() > 1;
+
+    Triangles triangles;
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    std::vector<std::vector<Vec3>> normals(r.solids.size());
+    for (size_t s = 0; s < r.solids.size(); ++s) {
+        const Solid& solid = r.solids[s];
+        normals[s].assign(solid.points.size(), Vec3{0, 0, 0});
+        for (const auto& t : solid.triangles) {
+            const Vec3 &a = solid.points[t[0]], &b = solid.points[t[1]], &c = solid.points[t[2]];
+            triangles.emplace_back(K::Point_3(a[0], a[1], a[2]), K::Point_3(b[0], b[1], b[2]), K::Point_3(c[0], c[1], c[2]));
+            const Vec3 n = cross(sub(b, a), sub(c, a));  // area-weighted
+            for (uint32_t v : t) normals[s][v] = add(normals[s][v], n);
+        }
+        for (const Vec3& p : solid.points)
+            for (size_t k = 0; k < 3; ++k) {
+                lo[k] = std::min(lo[k], p[k]);
+                hi[k] = std::max(hi[k], p[k]);
+            }
+    }
+    if (triangles.empty()) return report;
+    const Tree tree(triangles.begin(), triangles.end());
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    const double diagonal = length(sub(hi, lo)), voxel = r.cells.grid.voxel_size;
+
+    std::vector<Samples> per(job.light_directions);
+    tbb::parallel_for(uint32_t(0), job.light_directions, [&](uint32_t d) {
+        // A Fibonacci sphere: evenly spread, the same for every run.
+        const double z = 1.0 - 2.0 * (d + 0.5) / job.light_directions, rho = std::sqrt(std::max(0.0, 1.0 - z * z));
+        const double phi = d * 2.399963229728653;  // the golden angle
+        const Vec3 L = {rho * std::cos(phi), rho * std::sin(phi), z};
+        Samples& out = per[d];
+        std::vector<double> exact(std::max<size_t>(channels, r.solids.size()));
+        for (size_t s = 0; s < r.solids.size(); ++s)
+            for (size_t p = 0; p < r.solids[s].points.size(); ++p) {
+                if (!(dot(normals[s][p], L) < 0.0)) continue;  // lit from the front: no chord
+                const Vec3& v = r.solids[s].points[p];
+                const Vec3 far = add(v, mul(L, 2.0 * diagonal + 1.0));
+                const auto hit = tree.first_intersection(K::Ray_3(K::Point_3(far[0], far[1], far[2]), K::Point_3(v[0], v[1], v[2])));
+                if (!hit) continue;
+                const K::Point_3* ep = boost::get<K::Point_3>(&hit->first);
+                if (!ep) continue;
+                const Vec3 e = {ep->x(), ep->y(), ep->z()};
+                const uint32_t i = lut.cell_of(e), j = lut.cell_of(v);
+                if (i == no_cell || j == no_cell) continue;  // surfaces no light reaches from outside
+                std::fill(exact.begin(), exact.end(), 0.0);
+                tracer.thickness(e, v, merged, exact.data());
+                double d_exact = 0.0, d_lut = 0.0;
+                std::array<double, 3> tau_exact{}, tau_lut{};
+                for (uint32_t c = 0; c < channels; ++c) {
+                    const double dl = lut.thickness(i, j, c);
+                    d_exact += exact[c];
+                    d_lut += dl;
+                    for (size_t k = 0; k < 3; ++k) {
+                        tau_exact[k] += sigma[c][k] * exact[c];
+                        tau_lut[k] += sigma[c][k] * dl;
+                    }
+                }
+                const double d_tsm = length(sub(v, e));
+                double t_lut = 0.0, t_tsm = 0.0;
+                for (size_t k = 0; k < 3; ++k) {
+                    const double te = std::exp(-tau_exact[k]);
+                    t_lut = std::max(t_lut, std::fabs(std::exp(-tau_lut[k]) - te));
+                    t_tsm = std::max(t_tsm, std::fabs(std::exp(-sigma[0][k] * d_tsm) - te));
+                }
+                out.lut_d.push_back(std::fabs(d_lut - d_exact));
+                out.tsm_d.push_back(std::fabs(d_tsm - d_exact));
+                out.lut_t.push_back(t_lut);
+                out.tsm_t.push_back(t_tsm);
+            }
+    });
+    Samples all;
+    for (const Samples& s : per) {
+        all.lut_d.insert(all.lut_d.end(), s.lut_d.begin(), s.lut_d.end());
+        all.tsm_d.insert(all.tsm_d.end(), s.tsm_d.begin(), s.tsm_d.end());
+        all.lut_t.insert(all.lut_t.end(), s.lut_t.begin(), s.lut_t.end());
+        all.tsm_t.insert(all.tsm_t.end(), s.tsm_t.begin(), s.tsm_t.end());
+    }
+    report.samples = all.lut_d.size();
+    auto scaled = [](std::vector<double> v, double by) {
+        for (double& x : v) x /= by;
+        return v;
+    };
+    report.lut.voxels = stats_of(scaled(all.lut_d, voxel));
+    report.lut.diagonal = stats_of(scaled(all.lut_d, diagonal));
+    report.lut.transmittance = stats_of(all.lut_t);
+    report.tsm.voxels = stats_of(scaled(all.tsm_d, voxel));
+    report.tsm.diagonal = stats_of(scaled(all.tsm_d, diagonal));
+    report.tsm.transmittance = stats_of(all.tsm_t);
+    return report;
+}
+
+}  // namespace lucent

@@ -67,6 +67,19 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
             }
     }
     if (triangles.empty()) return report;
+    // Only vertices the bake gave a cell: surfaces no light reaches from
+    // outside (a cavity's walls, the inner wall of a bottle's glass, media
+    // hidden inside others) are never shaded through the table.
+    std::vector<std::vector<char>> shaded(r.solids.size());
+    for (size_t s = 0; s < r.solids.size(); ++s) {
+        shaded[s].assign(r.solids[s].points.size(), 0);
+        for (size_t k = 0; k < r.solids[s].sources.size(); ++k) {
+            const std::vector<uint32_t>& welded = r.solids[s].sources[k].welded;
+            const std::vector<uint32_t>& cell = r.cells.vertex_cell[s][k];
+            for (size_t v = 0; v < welded.size() && v < cell.size(); ++v)
+                if (cell[v] != no_cell) shaded[s][welded[v]] = 1;
+        }
+    }
     const Tree tree(triangles.begin(), triangles.end());
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
     const double diagonal = length(sub(hi, lo)), voxel = r.cells.grid.voxel_size;
@@ -81,7 +94,7 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
         std::vector<double> exact(std::max<size_t>(channels, r.solids.size()));
         for (size_t s = 0; s < r.solids.size(); ++s)
             for (size_t p = 0; p < r.solids[s].points.size(); ++p) {
-                if (!(dot(normals[s][p], L) < 0.0)) continue;  // lit from the front: no chord
+                if (!shaded[s][p] || !(dot(normals[s][p], L) < 0.0)) continue;  // no cell, or lit from the front
                 const Vec3& v = r.solids[s].points[p];
                 const Vec3 far = add(v, mul(L, 2.0 * diagonal + 1.0));
                 const auto hit = tree.first_intersection(K::Ray_3(K::Point_3(far[0], far[1], far[2]), K::Point_3(v[0], v[1], v[2])));

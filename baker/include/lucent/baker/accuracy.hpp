@@ -11,7 +11,8 @@
 //   tsm   |v - e|, the depth difference of translucent shadow maps, which
 //         counts cavities as material.
 // Errors are taken over many light directions (a Fibonacci sphere) and every
-// back-lit vertex of the baked media, in voxels and as a fraction of the
+// back-lit vertex of the baked media that has a cell (what the runtime
+// shades through the table: enclosed walls and hidden media have none), in voxels and as a fraction of the
 // bounding-box diagonal, and in transmittance |T - T_exact| with
 // T = exp(-sum_k sigma_k d_k) per colour (sigma from each channel's
 // material; TSM, knowing one medium, uses channel 0's).

@@ -8,6 +8,10 @@
 #include "lucent/baker/error.hpp"
 #include "lucent/packed.hpp"
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
+
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/gl.h>
@@ -29,8 +33,20 @@ namespace {
     throw Error(Status::unsupported, "OpenGL backend: " + what + " (try --backend cpu)");
 }
 
-// One EGL display and context, made current for the object's life.
+// One EGL display and context, made current for the object's life. Under
+// AddressSanitizer, leak detection is off while it lives: Mesa keeps
+// allocations (driver and JIT state) past eglTerminate, which are not
+// lucent's to free.
 class GlContext {
+    // First member: constructed before the context, destroyed after it, also
+    // when the constructor throws.
+    struct LeakCheckPause {
+#if defined(__SANITIZE_ADDRESS__)
+        LeakCheckPause() { __lsan_disable(); }
+        ~LeakCheckPause() { __lsan_enable(); }
+#endif
+    } pause_;
+
 public:
     GlContext() {
         auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));

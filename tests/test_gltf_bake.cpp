@@ -307,6 +307,12 @@ TEST_CASE("reading a baked asset refuses broken references with invalid_input", 
     d["accessors"].back()["componentType"] = 5125;
     expect_invalid(d, "UNSIGNED_INT cell IDs");
     d = doc;
+    d["meshes"][0]["primitives"][0]["extensions"]["EXT_mesh_features"].erase("featureIds");
+    expect_invalid(d, "no featureIds (a missing member, not only a wrong one)");
+    d = doc;
+    d["extensions"][thickness_lut_extension]["tables"][0]["channels"].push_back({{"material", 0}, {"media", {0}}});
+    expect_invalid(d, "more channels declared than the table holds");
+    d = doc;
     d["extensions"][thickness_lut_extension]["tables"][0]["name"] = 17;
     expect_invalid(d, "a name that is not a string");
     d = doc;

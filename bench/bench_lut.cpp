@@ -8,7 +8,9 @@
 // lucent's is lut_decode() of the whole channel (the runtime's own path);
 // the others decompress the packed bytes.
 //
-// Tables (until the exact chords engine lands, issue 5):
+// Tables (chosen before the exact chords engine existed; they stay so that
+// issue 4's recorded figures remain comparable, bench_chords measures the
+// exact engine's own tables):
 //   cube-cavity  analytic: chord length minus its overlap with the cavity
 //                sphere (r = 0.3), between the cells' surface points;
 //   torus, bottle  the voxel engine (chords.hpp, the paper's voxel counting)

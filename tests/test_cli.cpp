@@ -414,3 +414,34 @@ TEST_CASE("lucent study writes one CSV row and one JSON row per configuration", 
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --bits 12").exit_code == 1);
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --thickness fuzzy").exit_code == 1);
 }
+
+TEST_CASE("lucent bake --max-error picks the smallest table that meets the error and reports it", "[cli]") {
+    const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-max-error";
+    const std::string out = work + ".tlut", report = work + ".json";
+    REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 0.5 -r '" + report + "'").exit_code == 0);
+    auto read = [](const std::string& path) {
+        std::FILE* f = std::fopen(path.c_str(), "rb");
+        std::string text;
+        if (!f) return text;
+        char buf[4096];
+        for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) text.append(buf, n);
+        std::fclose(f);
+        return text;
+    };
+    nlohmann::json j = nlohmann::json::parse(read(report));
+    CHECK(j["max_error"]["met"] == true);
+    CHECK(j["max_error"]["reached"].get<double>() <= 0.5);
+    CHECK(j["grid"]["resolution"] == j["max_error"]["resolution"]);
+    CHECK(j["bits"] == j["max_error"]["bits"]);
+    // A target out of reach within the bound: the best tried, with a warning.
+    const Run far = run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 1e-9d --resolution 16 -r '" + report + "'");
+    CHECK(far.exit_code == 0);
+    CHECK(far.err.find("not reached") != std::string::npos);
+    j = nlohmann::json::parse(read(report));
+    CHECK(j["max_error"]["met"] == false);
+    CHECK(j["max_error"]["tried"].size() == 2);  // N 16 at 8 and 16 bits
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 0.5 --bits 8").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error fast").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error -1").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 0.5 --resolution 8").exit_code == 1);
+}

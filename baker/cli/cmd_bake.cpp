@@ -2,6 +2,7 @@
 #include "args.hpp"
 #include "common.hpp"
 
+#include "lucent/baker/accuracy.hpp"
 #include "lucent/baker/chords.hpp"
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/gltf_bake.hpp"
@@ -16,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -58,6 +60,83 @@ nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints
     return out;
 }
 
+// --max-error E: a mean error by the metric of DESIGN.md section 4, in
+// voxels ("0.5"), as a fraction of the bounding-box diagonal ("0.002d") or
+// in transmittance ("0.01t").
+struct ErrorTarget {
+    double value = 0.0;
+    char unit = 'v';  // v voxels, d diagonal, t transmittance
+    double of(const AccuracyReport& a) const {
+        return unit == 'd' ? a.lut.diagonal.mean : unit == 't' ? a.lut.transmittance.mean : a.lut.voxels.mean;
+    }
+    const char* unit_name() const { return unit == 'd' ? "of the diagonal" : unit == 't' ? "in transmittance" : "voxels"; }
+};
+
+ErrorTarget parse_error_target(const std::string& text) {
+    ErrorTarget t;
+    std::string number = text;
+    if (!number.empty() && (number.back() == 'd' || number.back() == 't')) {
+        t.unit = number.back();
+        number.pop_back();
+    }
+    char* end = nullptr;
+    t.value = std::strtod(number.c_str(), &end);
+    if (number.empty() || *end != '\0' || !(t.value > 0.0) || !std::isfinite(t.value))
+        throw Error(Status::usage, "--max-error takes a positive number of voxels (0.5), a diagonal fraction (0.002d) or a "
+                                   "transmittance (0.01t), not '" + text + "'");
+    return t;
+}
+
+struct ErrorChoice {
+    uint32_t resolution = 0, bits = 8;
+    double reached = 0.0;
+    bool met = false;
+    nlohmann::ordered_json tried = nlohmann::ordered_json::array();
+};
+
+// A resolution and bits whose table meets the target: resolutions from
+// small to large, 8 bits before 16 at each, the first that meets it (the
+// table grows with both, so this is the cheapest up to the one case where
+// 16 bits at N would be larger than 8 bits at the next N). Measured on the metric's own chords (light entry points
+// to vertices), which are not the table's cell pairs. Without a candidate
+// meeting it, the last one tried (the largest, 16 bits).
+ErrorChoice choose_for_error(const Scene& scene, CellsJob job, const ChordsJob& chords_job, bool exact, const ErrorTarget& target,
+                             uint32_t largest) {
+    ErrorChoice choice;
+    for (uint32_t n : {16u, 24u, 32u, 48u, 64u, 96u, 128u, 192u, 256u}) {
+        if (n > largest) break;
+        job.resolution = n;
+        job.on_stage = nullptr;
+        const CellsResult r = run_to_cells(scene, job);
+        const ChordTable table = exact ? exact_chords(r.solid_ptrs, r.cells, chords_job) : voxel_chords(r.voxels, r.cells, chords_job);
+        std::vector<std::string> names;
+        if (chords_job.merge_media) names.push_back("all media");
+        else
+            for (const Solid& sld : r.solids) names.push_back(sld.name);
+        AccuracyJob accuracy;
+        accuracy.light_directions = 16;
+        accuracy.sigma = media_sigma(scene, r);
+        if (chords_job.merge_media) accuracy.sigma.resize(1);
+        for (uint32_t bits : {8u, 16u}) {
+            const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, chords_job.endpoints, table, bits, names));
+            Lut lut;
+            if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a candidate table does not decode");
+            const double e = target.of(measure_accuracy(r, lut, accuracy));
+            choice.tried.push_back({{"resolution", n}, {"bits", bits}, {"mean_error", e}, {"lut_bytes", bytes.size()}});
+            std::fprintf(stderr, "lucent: max-error: N %u, %u bits: mean error %.5g %s (target %.5g), %zu bytes\n", n, bits, e,
+                         target.unit_name(), target.value, bytes.size());
+            choice.resolution = n;
+            choice.bits = bits;
+            choice.reached = e;
+            if (e <= target.value) {
+                choice.met = true;
+                return choice;
+            }
+        }
+    }
+    return choice;
+}
+
 int run_bake(const Args& args) {
     if (!args.has("output")) throw Error(Status::usage, "missing -o OUT.tlut|OUT.glb|OUT.gltf");
     const std::string out = args.get("output");
@@ -70,7 +149,7 @@ int run_bake(const Args& args) {
     const std::string thickness = args.get("thickness", "exact");
     if (thickness != "voxel" && thickness != "exact")
         throw Error(Status::usage, "--thickness must be exact or voxel, not '" + thickness + "'");
-    const uint32_t bits = args.has("bits") ? parse_uint("bits", args.get("bits"), 8, 16) : 8;
+    uint32_t bits = args.has("bits") ? parse_uint("bits", args.get("bits"), 8, 16) : 8;
     if (bits != 8 && bits != 16) throw Error(Status::usage, "--bits must be 8 or 16");
     const std::string media = args.get("media", "separate");
     if (media != "separate" && media != "merged") throw Error(Status::usage, "--media must be separate or merged");
@@ -91,6 +170,24 @@ int run_bake(const Args& args) {
     };
     timer.stage("load");
     const Scene scene = load_scene(args.positional[0]);
+    nlohmann::ordered_json max_error_report;
+    if (args.has("max-error")) {
+        if (args.has("bits")) throw Error(Status::usage, "--max-error chooses the bits: do not give --bits");
+        const ErrorTarget target = parse_error_target(args.get("max-error"));
+        // With --max-error, --resolution bounds the search (its cost).
+        const uint32_t largest = args.has("resolution") ? job.resolution : 256;
+        timer.stage("max-error");
+        const ErrorChoice choice = choose_for_error(scene, job, chords_job, thickness == "exact", target, largest);
+        if (choice.resolution == 0) throw Error(Status::usage, "--max-error: --resolution must allow at least 16");
+        job.resolution = choice.resolution;
+        bits = choice.bits;
+        if (!choice.met)
+            std::fprintf(stderr, "lucent: warning: --max-error %s not reached: the best tried, N %u at %u bits, has %.5g %s\n",
+                         args.get("max-error").c_str(), choice.resolution, choice.bits, choice.reached, target.unit_name());
+        max_error_report = {{"target", target.value}, {"unit", target.unit_name()}, {"statistic", "mean"},
+                            {"met", choice.met}, {"resolution", choice.resolution}, {"bits", choice.bits},
+                            {"reached", choice.reached}, {"tried", choice.tried}};
+    }
     // A .tlut holds one mesh's table; a glTF output gets one per baked mesh.
     std::vector<CellsResult> results;
     if (gltf_out) results = run_to_cells_per_mesh(scene, job);
@@ -182,6 +279,7 @@ int run_bake(const Args& args) {
         j["bits"] = bits;
         j["codec"] = codec_arg;
         j["near_lossless"] = near;
+        if (!max_error_report.is_null()) j["max_error"] = max_error_report;
         // One mesh: its fields at the top. Several: one entry each in "tables".
         if (mesh_reports.size() == 1) {
             for (auto it = mesh_reports[0].begin(); it != mesh_reports[0].end(); ++it) j[it.key()] = it.value();
@@ -233,6 +331,7 @@ const Command bake_command = {
         {"media", 0, "MODE", "separate (one channel per medium, default) or merged (one channel)"},
         {"codec", 0, "NAME", "prans (default, lossless) or raw"},
         {"near-lossless", 0, "E", "prans within E codes of the quantized table (0..15, default 0: lossless)"},
+        {"max-error", 0, "E", "choose resolution and bits: the smallest whose mean error (DESIGN.md's metric) is at most E, in voxels (0.5), diagonal fraction (0.002d) or transmittance (0.01t); --resolution is then the largest tried (default 256)"},
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},
         {"mesh", 0, "INDEX", "the mesh to bake when several have baked media"},
         {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},

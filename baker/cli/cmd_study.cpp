@@ -67,18 +67,8 @@ int run_study(const Args& args) {
         const CellsResult r = run_to_cells(scene, job);
         const double cells_seconds = seconds_since(t0);
         std::vector<std::string> names;
-        accuracy_job.sigma.clear();
-        for (const Solid& s : r.solids) {
-            names.push_back(s.name);
-            std::array<double, 3> sigma{1.0, 1.0, 1.0};  // no attenuation given: 1 per mesh unit
-            if (s.material >= 0) {
-                const Material& m = scene.materials[size_t(s.material)];
-                std::array<double, 3> own{};
-                for (size_t c = 0; c < 3; ++c) own[c] = volume_sigma(float(m.attenuation_color[c]), float(m.attenuation_distance));
-                if (own[0] > 0 || own[1] > 0 || own[2] > 0) sigma = own;
-            }
-            accuracy_job.sigma.push_back(sigma);
-        }
+        for (const Solid& s : r.solids) names.push_back(s.name);
+        accuracy_job.sigma = media_sigma(scene, r);
         (void)lut_cells(r.cells, Endpoints::surface);  // the format's limits
         for (const std::string& thickness : thickness_list)
             for (const std::string& ep_name : endpoints_list) {

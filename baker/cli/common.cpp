@@ -4,6 +4,7 @@
 #include "lucent/baker/grid.hpp"
 #include "lucent/baker/load.hpp"
 #include "lucent/baker/lut.hpp"
+#include "lucent/lut.hpp"
 
 #include <cstdio>
 #include <cstring>
@@ -27,6 +28,21 @@ Endpoints endpoints_from(const Args& args) {
     if (endpoints == "surface") return Endpoints::surface;
     if (endpoints == "center" || endpoints == "centre") return Endpoints::centre;
     throw Error(Status::usage, "--endpoints must be surface or center, not '" + endpoints + "'");
+}
+
+std::vector<std::array<double, 3>> media_sigma(const Scene& scene, const CellsResult& result) {
+    std::vector<std::array<double, 3>> out;
+    for (const Solid& s : result.solids) {
+        std::array<double, 3> sigma{1.0, 1.0, 1.0};
+        if (s.material >= 0) {
+            const Material& m = scene.materials[size_t(s.material)];
+            std::array<double, 3> own{};
+            for (size_t c = 0; c < 3; ++c) own[c] = volume_sigma(float(m.attenuation_color[c]), float(m.attenuation_distance));
+            if (own[0] > 0 || own[1] > 0 || own[2] > 0) sigma = own;
+        }
+        out.push_back(sigma);
+    }
+    return out;
 }
 
 bool is_baked_gltf(const std::string& path) {

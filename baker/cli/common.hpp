@@ -10,6 +10,7 @@
 
 #include <tbb/global_control.h>
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -31,6 +32,11 @@ BakedAsset read_tables(const std::string& path);
 bool is_baked_gltf(const std::string& path);
 // The table --table K (default 0) names; Error(Status::usage) past the end.
 const BakedTable& chosen_table(const BakedAsset& asset, const Args& args);
+
+// Each baked medium's sigma per colour (KHR_materials_volume, per mesh
+// unit), as the error metric's AccuracyJob::sigma wants it; a medium with
+// no attenuation gets 1 per mesh unit.
+std::vector<std::array<double, 3>> media_sigma(const Scene& scene, const CellsResult& result);
 
 // --threads K: limits TBB while the returned object lives (null: all cores).
 std::unique_ptr<tbb::global_control> thread_limit_from(const Args& args);

@@ -33,6 +33,7 @@ add_library(lucent_baker STATIC
   src/load.cpp
   src/load_gltf.cpp
   src/gltf_container.cpp
+  src/first_hit.cpp
   src/gltf_bake.cpp
   src/load_openmesh.cpp
   src/solids.cpp

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <openvdb/openvdb.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <cstring>
@@ -43,6 +44,18 @@ Run run_cli(const std::string& args) {
 }
 
 const std::string samples = std::string(LUCENT_SOURCE_DIR) + "/samples/";
+
+// A whole file; empty when it cannot be read.
+std::string slurp(const std::string& path) {
+    std::string s;
+    if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+        std::array<char, 65536> buf;
+        size_t n;
+        while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) s.append(buf.data(), n);
+        std::fclose(f);
+    }
+    return s;
+}
 
 }  // namespace
 
@@ -111,16 +124,6 @@ TEST_CASE("a sample written twice is byte-identical and equals the committed one
         const std::string b = std::string(LUCENT_TEST_WORK_DIR) + "/" + name + "-b.glb";
         REQUIRE(run_cli(std::string("sample ") + name + " -o " + a).exit_code == 0);
         REQUIRE(run_cli(std::string("sample ") + name + " -o " + b).exit_code == 0);
-        auto slurp = [](const std::string& path) {
-            std::string s;
-            if (FILE* f = std::fopen(path.c_str(), "rb")) {
-                std::array<char, 65536> buf;
-                size_t n;
-                while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) s.append(buf.data(), n);
-                std::fclose(f);
-            }
-            return s;
-        };
         const std::string bytes = slurp(a);
         CHECK(!bytes.empty());
         CHECK(bytes == slurp(b));
@@ -280,16 +283,6 @@ TEST_CASE("lucent bake -r writes a report, the same bytes for any thread count, 
     for (const std::string& f : {a, b, report, exr}) std::remove(f.c_str());
     REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + a + "' --resolution 14 -j 1 -r '" + report + "'").exit_code == 0);
     REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + b + "' --resolution 14 --threads 2").exit_code == 0);
-    auto slurp = [](const std::string& path) {
-        std::FILE* f = std::fopen(path.c_str(), "rb");
-        std::string s;
-        if (!f) return s;
-        char buf[65536];
-        size_t n;
-        while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
-        std::fclose(f);
-        return s;
-    };
     const std::string bytes = slurp(a);
     REQUIRE(!bytes.empty());
     CHECK(bytes == slurp(b));
@@ -350,13 +343,7 @@ TEST_CASE("lucent bake writes baked glTF that validate, inspect and export read"
     CHECK(tj["tables"][0]["mesh"] == 0);
     CHECK(tj["tables"][1]["mesh"] == 1);
     CHECK(tj["tables"][1]["primitives"][0]["mesh"] == 1);
-    std::FILE* rf = std::fopen(two_report.c_str(), "rb");
-    REQUIRE(rf != nullptr);
-    std::string rtext;
-    char rbuf[4096];
-    for (size_t n; (n = std::fread(rbuf, 1, sizeof rbuf, rf)) > 0;) rtext.append(rbuf, n);
-    std::fclose(rf);
-    CHECK(nlohmann::json::parse(rtext)["tables"].size() == 2);
+    CHECK(nlohmann::json::parse(slurp(two_report))["tables"].size() == 2);
     CHECK(run_cli("bake '" + fixture + "' -o '" + work + "-two.tlut' -m glass -m painted --resolution 10").exit_code == 1);
     CHECK(run_cli("bake '" + fixture + "' -o '" + work + "-one.glb' -m glass -m painted --mesh 1 --resolution 10").exit_code == 0);
 
@@ -395,22 +382,14 @@ TEST_CASE("lucent study writes one CSV row and one JSON row per configuration", 
                           "' --resolutions 8,10 --bits 8 --endpoints surface,center --thickness voxel --lights 2");
     REQUIRE(r.exit_code == 0);
     CHECK(r.out.find("[paper]") != std::string::npos);
-    std::FILE* f = std::fopen((dir + "/study.json").c_str(), "rb");
-    REQUIRE(f != nullptr);
-    std::string text;
-    char buf[4096];
-    for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) text.append(buf, n);
-    std::fclose(f);
+    const std::string text = slurp(dir + "/study.json");
+    REQUIRE(!text.empty());
     const nlohmann::json j = nlohmann::json::parse(text);
     REQUIRE(j["rows"].size() == 4);  // 2 resolutions x 2 endpoints
     CHECK(j["rows"][0]["lut"]["voxels"]["mean"].get<double>() >= 0.0);
     CHECK(j["rows"][3]["paper_config"] == true);
-    f = std::fopen((dir + "/study.csv").c_str(), "rb");
-    REQUIRE(f != nullptr);
-    size_t lines = 0;
-    for (int c; (c = std::fgetc(f)) != EOF;) lines += c == '\n';
-    std::fclose(f);
-    CHECK(lines == 5);  // header + 4 rows
+    const std::string csv = slurp(dir + "/study.csv");
+    CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);  // header + 4 rows
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --bits 12").exit_code == 1);
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --thickness fuzzy").exit_code == 1);
 }
@@ -419,16 +398,7 @@ TEST_CASE("lucent bake --max-error picks the smallest table that meets the error
     const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-max-error";
     const std::string out = work + ".tlut", report = work + ".json";
     REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 0.5 -r '" + report + "'").exit_code == 0);
-    auto read = [](const std::string& path) {
-        std::FILE* f = std::fopen(path.c_str(), "rb");
-        std::string text;
-        if (!f) return text;
-        char buf[4096];
-        for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) text.append(buf, n);
-        std::fclose(f);
-        return text;
-    };
-    nlohmann::json j = nlohmann::json::parse(read(report));
+    nlohmann::json j = nlohmann::json::parse(slurp(report));
     CHECK(j["max_error"]["met"] == true);
     CHECK(j["max_error"]["reached"].get<double>() <= 0.5);
     CHECK(j["grid"]["resolution"] == j["max_error"]["resolution"]);
@@ -437,7 +407,7 @@ TEST_CASE("lucent bake --max-error picks the smallest table that meets the error
     const Run far = run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 1e-9d --resolution 16 -r '" + report + "'");
     CHECK(far.exit_code == 0);
     CHECK(far.err.find("not reached") != std::string::npos);
-    j = nlohmann::json::parse(read(report));
+    j = nlohmann::json::parse(slurp(report));
     CHECK(j["max_error"]["met"] == false);
     CHECK(j["max_error"]["tried"].size() == 2);  // N 16 at 8 and 16 bits
     CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 0.5 --bits 8").exit_code == 1);

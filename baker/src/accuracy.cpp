@@ -3,10 +3,8 @@
 #include "lucent/baker/chords.hpp"
 #include "lucent/baker/vec3.hpp"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include "first_hit.hpp"
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -14,10 +12,6 @@
 
 namespace lucent {
 namespace {
-
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Triangles = std::vector<K::Triangle_3>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>>>;
 
 ErrorStats stats_of(std::vector<double> e) {
     ErrorStats s;
@@ -48,7 +42,7 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
     sigma.resize(channels, {1.0, 1.0, 1.0});
     const bool merged = channels == 1 && r.solids.size() > 1;
 
-    Triangles triangles;
+    detail::FirstHit surface;
     Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
     std::vector<std::vector<Vec3>> normals(r.solids.size());
     for (size_t s = 0; s < r.solids.size(); ++s) {
@@ -56,7 +50,7 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
         normals[s].assign(solid.points.size(), Vec3{0, 0, 0});
         for (const auto& t : solid.triangles) {
             const Vec3 &a = solid.points[t[0]], &b = solid.points[t[1]], &c = solid.points[t[2]];
-            triangles.emplace_back(K::Point_3(a[0], a[1], a[2]), K::Point_3(b[0], b[1], b[2]), K::Point_3(c[0], c[1], c[2]));
+            surface.add(a, b, c);
             const Vec3 n = cross(sub(b, a), sub(c, a));  // area-weighted
             for (uint32_t v : t) normals[s][v] = add(normals[s][v], n);
         }
@@ -66,7 +60,8 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
                 hi[k] = std::max(hi[k], p[k]);
             }
     }
-    if (triangles.empty()) return report;
+    if (surface.empty()) return report;
+    surface.build();
     // Only vertices the bake gave a cell: surfaces no light reaches from
     // outside (a cavity's walls, the inner wall of a bottle's glass, media
     // hidden inside others) are never shaded through the table.
@@ -80,7 +75,6 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
                 if (cell[v] != no_cell) shaded[s][welded[v]] = 1;
         }
     }
-    const Tree tree(triangles.begin(), triangles.end());
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
     const double diagonal = length(sub(hi, lo)), voxel = r.cells.grid.voxel_size;
 
@@ -97,11 +91,8 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
                 if (!shaded[s][p] || !(dot(normals[s][p], L) < 0.0)) continue;  // no cell, or lit from the front
                 const Vec3& v = r.solids[s].points[p];
                 const Vec3 far = add(v, mul(L, 2.0 * diagonal + 1.0));
-                const auto hit = tree.first_intersection(K::Ray_3(K::Point_3(far[0], far[1], far[2]), K::Point_3(v[0], v[1], v[2])));
-                if (!hit) continue;
-                const K::Point_3* ep = boost::get<K::Point_3>(&hit->first);
-                if (!ep) continue;
-                const Vec3 e = {ep->x(), ep->y(), ep->z()};
+                Vec3 e;
+                if (!surface.cast(far, v, e)) continue;
                 const uint32_t i = lut.cell_of(e), j = lut.cell_of(v);
                 if (i == no_cell || j == no_cell) continue;  // surfaces no light reaches from outside
                 std::fill(exact.begin(), exact.end(), 0.0);

@@ -43,25 +43,11 @@ struct Document {
     std::string base_dir;                      // where relative URIs resolve
 };
 
-std::string folder_of(const std::string& path) {
-    const size_t slash = path.find_last_of('/');
-    return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-}
-
-std::string name_of(const std::string& path) {
-    const size_t slash = path.find_last_of('/');
-    return slash == std::string::npos ? path : path.substr(slash + 1);
-}
-
-std::string join(const std::string& dir, const std::string& name) {
-    return dir + (dir.empty() || dir.back() == '/' ? "" : "/") + name;
-}
-
 // The bytes a relative or data: URI names, under the loader's URI rule.
 std::vector<uint8_t> read_uri(const std::string& uri, const std::string& base_dir, const std::string& what) {
     detail::check_uri(uri, what, !base_dir.empty());
     if (uri.rfind("data:", 0) == 0) return detail::decode_data_uri(uri, what);
-    return detail::read_file(join(base_dir, detail::percent_decode(uri)), max_input_bytes);
+    return detail::read_file(detail::uri_file_path(base_dir, uri), max_input_bytes);
 }
 
 uint64_t json_uint(const Json& obj, const char* key, uint64_t fallback, const std::string& what) {
@@ -109,7 +95,7 @@ Document read_document(const std::string& path) {
     const std::vector<uint8_t> bytes = detail::read_file(path, max_input_bytes);
     const std::string ext = file_extension(path);
     if (ext != "glb" && ext != "gltf") throw Error(Status::unsupported, "'" + path + "' is not a .glb or .gltf file");
-    return read_document(bytes.data(), bytes.size(), ext == "glb", folder_of(path));
+    return read_document(bytes.data(), bytes.size(), ext == "glb", detail::folder_of(path));
 }
 
 // The bytes of bufferView `index`, bounds-checked against its buffer.
@@ -718,10 +704,10 @@ std::vector<std::string> write_baked(const Scene& scene, const std::vector<Baked
                                      const std::string& out_path, const GltfBakeOptions& options) {
     const std::string ext = file_extension(out_path);
     if (ext != "glb" && ext != "gltf") throw Error(Status::usage, "'" + out_path + "': baked glTF output must be .glb or .gltf");
-    const std::string out_dir = folder_of(out_path);
+    const std::string out_dir = detail::folder_of(out_path);
     if (!options.tlut_sidecar.empty()) {
         if (file_extension(options.tlut_sidecar) != "tlut") throw Error(Status::usage, "--tlut '" + options.tlut_sidecar + "' must end in .tlut");
-        if (folder_of(options.tlut_sidecar) != out_dir)
+        if (detail::folder_of(options.tlut_sidecar) != out_dir)
             throw Error(Status::usage, "--tlut '" + options.tlut_sidecar + "' must lie in the output's folder (" + out_dir + ")");
     }
     Document doc;
@@ -748,7 +734,7 @@ std::vector<std::string> write_baked(const Scene& scene, const std::vector<Baked
         } else {
             const std::string path = sidecar_path(options.tlut_sidecar, t);
             write_file_bytes(path, table.tlut);
-            entry["uri"] = uri_encode(name_of(path));
+            entry["uri"] = uri_encode(detail::name_of(path));
         }
         entry["byteLength"] = table.tlut.size();
         entry["cellCount"] = table.cell_count;
@@ -821,9 +807,9 @@ std::vector<std::string> write_baked(const Scene& scene, const std::vector<Baked
     if (ext == "glb") {
         write_file_bytes(out_path, detail::make_glb(json.dump(), out.bin));
     } else {
-        const std::string stem = name_of(out_path).substr(0, name_of(out_path).size() - 5);
+        const std::string stem = detail::name_of(out_path).substr(0, detail::name_of(out_path).size() - 5);
         buffers[0]["uri"] = uri_encode(stem + ".bin");
-        write_file_bytes(join(out_dir, stem + ".bin"), out.bin);
+        write_file_bytes(detail::join_path(out_dir, stem + ".bin"), out.bin);
         const std::string text = json.dump(2) + "\n";
         write_file_bytes(out_path, std::vector<uint8_t>(text.begin(), text.end()));
     }

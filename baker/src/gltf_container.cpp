@@ -74,6 +74,24 @@ std::vector<uint8_t> make_glb(std::string json, const std::vector<uint8_t>& bin)
     return out;
 }
 
+std::string folder_of(const std::string& path) {
+    const size_t slash = path.find_last_of('/');
+    return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+}
+
+std::string name_of(const std::string& path) {
+    const size_t slash = path.find_last_of('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+std::string join_path(const std::string& dir, const std::string& name) {
+    return dir + (dir.empty() || dir.back() == '/' ? "" : "/") + name;
+}
+
+std::string uri_file_path(const std::string& base_dir, const std::string& uri) {
+    return join_path(base_dir, percent_decode(uri));
+}
+
 std::string percent_decode(const std::string& s) {
     std::string out;
     for (size_t i = 0; i < s.size(); ++i) {

@@ -30,6 +30,15 @@ GlbChunks split_glb(const uint8_t* data, size_t size);
 // container's 4 GiB limit.
 std::vector<uint8_t> make_glb(std::string json, const std::vector<uint8_t>& bin);
 
+// The folder of a path ("." for a bare name), its last component, and the
+// two joined with one '/'.
+std::string folder_of(const std::string& path);
+std::string name_of(const std::string& path);
+std::string join_path(const std::string& dir, const std::string& name);
+
+// The file a relative URI names in base_dir (%XX escapes decoded).
+std::string uri_file_path(const std::string& base_dir, const std::string& uri);
+
 // %XX escapes decoded (a URI's path as a file name).
 std::string percent_decode(const std::string& s);
 

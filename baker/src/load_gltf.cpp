@@ -64,7 +64,7 @@ void check_uris(const nlohmann::json& doc, const std::string& base_dir) {
             // message would not tell it from a malformed asset. Images are
             // never needed for a bake.
             if (std::strcmp(key, "buffers") == 0 && u.rfind("data:", 0) != 0) {
-                const std::string path = base_dir + (base_dir.back() == '/' ? "" : "/") + percent_decode(u);
+                const std::string path = uri_file_path(base_dir, u);
                 if (!file_exists(path, nullptr)) throw Error(Status::io, what + " file '" + u + "' not found beside the asset");
             }
         }

@@ -12,10 +12,8 @@
 #include "lucent/baker/solids.hpp"
 #include "lucent/baker/vec3.hpp"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include "first_hit.hpp"
+
 #include <tbb/parallel_for.h>
 
 #define STB_IMAGE_WRITE_STATIC
@@ -177,22 +175,31 @@ int light_texel(float clip, uint32_t size) {
     return std::clamp(t, 0, int(size) - 1);
 }
 
+std::array<float, 9> linear_part(const Mat4& world) {
+    return {float(world[0]), float(world[1]), float(world[2]), float(world[4]), float(world[5]),
+            float(world[6]), float(world[8]), float(world[9]), float(world[10])};
+}
+
+std::array<float, 3> table_transmittance(const RenderTable& table, const float* d) {
+    const size_t channels = table.sigma.size();
+    std::array<float, 3> t{};
+    float sigma[16];
+    for (size_t c = 0; c < 3; ++c) {
+        for (size_t k = 0; k < channels; ++k) sigma[k] = table.sigma[k][c];
+        t[c] = transmittance(sigma, d, channels);
+    }
+    return t;
+}
+
 std::array<float, 3> lut_transmittance(const RenderTable& table, uint32_t entry, uint32_t cell, const Mat4& world) {
     if (entry == no_cell || cell == no_cell || entry >= table.lut.cell_count() || cell >= table.lut.cell_count()) return {0, 0, 0};
     const auto& pi = table.lut.cells()[entry].point;
     const auto& pj = table.lut.cells()[cell].point;
     const float a[3] = {float(pi[0]), float(pi[1]), float(pi[2])}, b[3] = {float(pj[0]), float(pj[1]), float(pj[2])};
-    const float m[9] = {float(world[0]), float(world[1]), float(world[2]), float(world[4]), float(world[5]),
-                        float(world[6]), float(world[8]),  float(world[9]),  float(world[10])};
-    std::array<float, 3> t{};
-    const uint32_t channels = table.lut.channel_count();
-    float d[16], sigma[16];
-    for (uint32_t k = 0; k < channels; ++k) d[k] = world_thickness(table.lut.thickness(entry, cell, k), m, a, b);
-    for (size_t c = 0; c < 3; ++c) {
-        for (uint32_t k = 0; k < channels; ++k) sigma[k] = table.sigma[k][c];
-        t[c] = transmittance(sigma, d, channels);
-    }
-    return t;
+    const std::array<float, 9> m = linear_part(world);
+    float d[16];
+    for (uint32_t k = 0; k < table.lut.channel_count(); ++k) d[k] = world_thickness(table.lut.thickness(entry, cell, k), m.data(), a, b);
+    return table_transmittance(table, d);
 }
 
 // ---- The CPU rasterizer ---------------------------------------------------------
@@ -320,8 +327,7 @@ std::array<float, 3> blended_transmittance(const RenderTable& table, uint32_t en
     float total = 0.0f;
     const auto& pe = table.lut.cells()[entry].point;
     const float a3[3] = {float(pe[0]), float(pe[1]), float(pe[2])};
-    const float m[9] = {float(world[0]), float(world[1]), float(world[2]), float(world[4]), float(world[5]),
-                        float(world[6]), float(world[8]),  float(world[9]),  float(world[10])};
+    const std::array<float, 9> m = linear_part(world);
     for (int corner = 0; corner < 8; ++corner) {
         const int o[3] = {corner & 1, (corner >> 1) & 1, (corner >> 2) & 1};
         const int x = base[0] + o[0], y = base[1] + o[1], z = base[2] + o[2];
@@ -334,18 +340,12 @@ std::array<float, 3> blended_transmittance(const RenderTable& table, uint32_t en
         if (!(w > 0.0f)) continue;
         const auto& pc = table.lut.cells()[c].point;
         const float b3[3] = {float(pc[0]), float(pc[1]), float(pc[2])};
-        for (uint32_t k = 0; k < channels; ++k) d[k] += w * world_thickness(table.lut.thickness(entry, c, k), m, a3, b3);
+        for (uint32_t k = 0; k < channels; ++k) d[k] += w * world_thickness(table.lut.thickness(entry, c, k), m.data(), a3, b3);
         total += w;
     }
     if (!(total > 0.0f)) return lut_transmittance(table, entry, fallback_cell, world);
     for (uint32_t k = 0; k < channels; ++k) d[k] /= total;
-    std::array<float, 3> t{};
-    float sigma[16];
-    for (size_t c = 0; c < 3; ++c) {
-        for (uint32_t k = 0; k < channels; ++k) sigma[k] = table.sigma[k][c];
-        t[c] = transmittance(sigma, d, channels);
-    }
-    return t;
+    return table_transmittance(table, d);
 }
 
 }  // namespace
@@ -494,68 +494,49 @@ Image render_cpu(const RenderAsset& asset, const RenderView& view, RenderMethod 
 
 // ---- Exact: ray casts and exact chords per pixel ----------------------------------
 
-namespace {
-
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Triangles = std::vector<K::Triangle_3>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>>>;
-
-}  // namespace
-
 void exact_pixels(const RenderAsset& asset, const ViewSetup& s, const std::vector<std::array<float, 3>>& hit,
                   const std::vector<int>& hit_instance, std::vector<float>& rows) {
-    // One tree per instance, in mesh space (chords are measured there).
-    struct PerInstance {
-        Triangles triangles;
-        std::unique_ptr<Tree> tree;
+    // One surface and one tracer per table (per mesh, in mesh space, where
+    // chords are measured); instances differ only in their transforms.
+    struct PerTable {
+        detail::FirstHit surface;
         std::unique_ptr<ChordTracer> tracer;
-        Mat4 inverse;
     };
-    std::vector<PerInstance> per(asset.instances.size());
-    for (size_t k = 0; k < asset.instances.size(); ++k) {
-        const RenderInstance& inst = asset.instances[k];
-        const RenderTable& table = asset.tables[asset.primitives[inst.primitive].table];
+    std::vector<PerTable> per(asset.tables.size());
+    for (size_t t = 0; t < asset.tables.size(); ++t) {
         for (const RenderPrimitive& p : asset.primitives)
-            if (p.mesh == asset.primitives[inst.primitive].mesh)
-                for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
-                    auto pt = [&](uint32_t v) { return K::Point_3(p.positions[v][0], p.positions[v][1], p.positions[v][2]); };
-                    per[k].triangles.emplace_back(pt(p.indices[t]), pt(p.indices[t + 1]), pt(p.indices[t + 2]));
+            if (p.table == t)
+                for (size_t i = 0; i + 2 < p.indices.size(); i += 3) {
+                    auto pt = [&](uint32_t v) { return Vec3{p.positions[v][0], p.positions[v][1], p.positions[v][2]}; };
+                    per[t].surface.add(pt(p.indices[i]), pt(p.indices[i + 1]), pt(p.indices[i + 2]));
                 }
-        per[k].tree = std::make_unique<Tree>(per[k].triangles.begin(), per[k].triangles.end());
+        per[t].surface.build();
         std::vector<const Solid*> ptrs;
-        for (const Solid& sld : table.solids) ptrs.push_back(&sld);
-        per[k].tracer = std::make_unique<ChordTracer>(ptrs, table.grid);
-        per[k].inverse = invert_affine(inst.world);
+        for (const Solid& sld : asset.tables[t].solids) ptrs.push_back(&sld);
+        per[t].tracer = std::make_unique<ChordTracer>(ptrs, asset.tables[t].grid);
     }
+    std::vector<Mat4> inverse;
+    for (const RenderInstance& inst : asset.instances) inverse.push_back(invert_affine(inst.world));
     const Vec3 L = {s.light_dir[0], s.light_dir[1], s.light_dir[2]};
     tbb::parallel_for(size_t(0), hit.size(), [&](size_t i) {
         const int k = hit_instance[i];
         if (k < 0) return;
         const RenderInstance& inst = asset.instances[size_t(k)];
-        const RenderTable& table = asset.tables[asset.primitives[inst.primitive].table];
-        const PerInstance& pi = per[size_t(k)];
-        const Vec3 v = transform_point(pi.inverse, {hit[i][0], hit[i][1], hit[i][2]});
-        // The light's direction in mesh space, and a start outside the grid.
-        const Vec3 far_world = add({hit[i][0], hit[i][1], hit[i][2]}, mul(L, 4.0 * asset.radius + 1.0));
-        const Vec3 far = transform_point(pi.inverse, far_world);
-        const K::Ray_3 ray(K::Point_3(far[0], far[1], far[2]), K::Point_3(v[0], v[1], v[2]));
-        const auto first = pi.tree->first_intersection(ray);
+        const size_t t = asset.primitives[inst.primitive].table;
+        const RenderTable& table = asset.tables[t];
+        const Vec3 v = transform_point(inverse[size_t(k)], {hit[i][0], hit[i][1], hit[i][2]});
+        // A start on the light's side, outside the scene, in mesh space.
+        const Vec3 far = transform_point(inverse[size_t(k)], add({hit[i][0], hit[i][1], hit[i][2]}, mul(L, 4.0 * asset.radius + 1.0)));
         Vec3 e = v;
-        if (first) {
-            if (const K::Point_3* p = boost::get<K::Point_3>(&first->first)) e = {p->x(), p->y(), p->z()};
-        }
-        // Keep both points in the grid's box (they are on the surface, so inside it).
+        per[t].surface.cast(far, v, e);
         double d[16] = {0};
-        pi.tracer->thickness(e, v, table.merged, d);
-        const double scale = length(sub(transform_point(inst.world, e), transform_point(inst.world, v))) /
-                             std::max(length(sub(e, v)), 1e-300);
-        const size_t channels = table.sigma.size();
-        float dk[16], sigma[16];
-        for (size_t c = 0; c < channels; ++c) dk[c] = float(d[c] * (length(sub(e, v)) > 0 ? scale : 1.0));
-        for (size_t c = 0; c < 3; ++c) {
-            for (size_t m = 0; m < channels; ++m) sigma[m] = table.sigma[m][c];
-            rows[i * 3 + c] = transmittance(sigma, dk, channels);
-        }
+        per[t].tracer->thickness(e, v, table.merged, d);
+        const double len = length(sub(e, v));
+        const double scale = len > 0 ? length(sub(transform_point(inst.world, e), transform_point(inst.world, v))) / len : 1.0;
+        float dk[16];
+        for (size_t c = 0; c < table.sigma.size(); ++c) dk[c] = float(d[c] * scale);
+        const std::array<float, 3> tc = table_transmittance(table, dk);
+        for (size_t c = 0; c < 3; ++c) rows[i * 3 + c] = tc[c];
     });
 }
 

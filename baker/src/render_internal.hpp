@@ -59,6 +59,10 @@ std::array<float, 4> clip_of(const std::array<float, 16>& m, const std::array<fl
 std::array<float, 3> world_of(const Mat4& m, const std::array<float, 3>& p);
 // The light-pass texel of a light clip coordinate.
 int light_texel(float clip, uint32_t size);
+// A transform's linear part, column-major 3x3, in float as the shaders take it.
+std::array<float, 9> linear_part(const Mat4& world);
+// T per colour for world thicknesses d[k] of the table's channels.
+std::array<float, 3> table_transmittance(const RenderTable& table, const float* d);
 // The table's transmittance per colour between two cells (no_cell: 0).
 std::array<float, 3> lut_transmittance(const RenderTable& table, uint32_t entry, uint32_t cell, const Mat4& world);
 

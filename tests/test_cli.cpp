@@ -390,6 +390,19 @@ TEST_CASE("lucent study writes one CSV row and one JSON row per configuration", 
     CHECK(j["rows"][3]["paper_config"] == true);
     const std::string csv = slurp(dir + "/study.csv");
     CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);  // header + 4 rows
+    // The charts, and the same charts redrawn from the JSON alone.
+    const std::string png_magic = "\x89PNG\r\n\x1a\n";
+    for (const char* chart : {"/error-vs-bytes.png", "/error-vs-time.png"}) {
+        const std::string png = slurp(dir + chart);
+        REQUIRE(png.size() > 1000);
+        CHECK(png.compare(0, 8, png_magic) == 0);
+    }
+    const std::string redrawn = dir + "-redrawn";
+    REQUIRE(run_cli("study --plot-from '" + dir + "/study.json' --out '" + redrawn + "'").exit_code == 0);
+    CHECK(slurp(redrawn + "/error-vs-bytes.png") == slurp(dir + "/error-vs-bytes.png"));
+    CHECK(run_cli("study --plot-from '" + dir + "/study.csv' --out '" + redrawn + "'").exit_code == 3);
+    CHECK(run_cli("study --plot-from '" + dir + "/absent.json' --out '" + redrawn + "'").exit_code == 2);
+    CHECK(run_cli("study --out '" + redrawn + "'").exit_code == 1);
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --bits 12").exit_code == 1);
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --thickness fuzzy").exit_code == 1);
 }

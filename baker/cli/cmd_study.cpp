@@ -8,6 +8,8 @@
 #include "lucent/baker/load.hpp"
 #include "lucent/baker/lut.hpp"
 #include "lucent/baker/pipeline.hpp"
+#include "lucent/baker/plot.hpp"
+#include "lucent/baker/render.hpp"
 #include "lucent/lut.hpp"
 #include "lucent/version.hpp"
 
@@ -40,8 +42,75 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 
 nlohmann::ordered_json stats_json(const ErrorStats& s) { return {{"mean", s.mean}, {"p95", s.p95}, {"max", s.max}}; }
 
+// The study's two charts: mean thickness error (fraction of the diagonal,
+// comparable across resolutions) against LUT bytes and against bake time.
+// One curve per mode (thickness x endpoints x bits, 16 bits dashed) along
+// resolution; the paper's configuration ringed; translucent shadow maps'
+// error, which has no table, as a reference line (median over the rows).
+void write_study_plots(const nlohmann::ordered_json& study, const std::string& dir) {
+    struct Mode {
+        const char* thickness;
+        const char* endpoints;
+        Rgb colour;
+    };
+    const Mode modes[] = {{"exact", "surface", {0.10f, 0.35f, 0.80f}},
+                          {"exact", "center", {0.10f, 0.60f, 0.30f}},
+                          {"voxel", "surface", {0.85f, 0.50f, 0.05f}},
+                          {"voxel", "center", {0.80f, 0.10f, 0.15f}}};
+    const nlohmann::ordered_json& rows = study.at("rows");
+    std::string input = study.value("input", std::string());
+    input = input.substr(input.find_last_of('/') + 1);
+    for (const char* x_axis : {"bytes", "time"}) {
+        Chart chart;
+        const bool bytes = std::string(x_axis) == "bytes";
+        chart.title = input + ": thickness error against " + (bytes ? "LUT bytes" : "bake time");
+        chart.x_label = bytes ? "encoded LUT bytes" : "bake seconds (cells + chords + LUT)";
+        chart.y_label = "mean abs error / bbox diagonal";
+        std::vector<double> tsm;
+        for (const Mode& mode : modes)
+            for (uint32_t bits : {8u, 16u}) {
+                ChartSeries s;
+                s.name = std::string(mode.thickness) + " " + mode.endpoints + " " + std::to_string(bits) + "-bit";
+                const bool paper = std::string(mode.thickness) == "voxel" && std::string(mode.endpoints) == "center" && bits == 8;
+                const bool lucent_default = std::string(mode.thickness) == "exact" && std::string(mode.endpoints) == "surface" && bits == 8;
+                if (paper) s.name += " (paper)";
+                if (lucent_default) s.name += " (default)";
+                s.colour = mode.colour;
+                s.dashed = bits == 16;
+                for (const auto& row : rows) {
+                    if (row.at("thickness") != mode.thickness || row.at("endpoints") != mode.endpoints || row.at("bits") != bits) continue;
+                    const ChartPoint p{bytes ? row.at("lut_bytes").get<double>() : row.at("bake_seconds").get<double>(),
+                                       row.at("lut").at("diagonal").at("mean").get<double>()};
+                    s.points.push_back(p);
+                    tsm.push_back(row.at("tsm").at("diagonal").at("mean").get<double>());
+                    if (paper) chart.marks.push_back({"N=" + std::to_string(row.at("resolution").get<uint32_t>()), p});
+                }
+                if (!s.points.empty()) chart.series.push_back(std::move(s));
+            }
+        if (!tsm.empty()) {
+            std::nth_element(tsm.begin(), tsm.begin() + tsm.size() / 2, tsm.end());
+            chart.lines.push_back({"TSM (no table)", tsm[tsm.size() / 2], {0.35f, 0.35f, 0.35f}});
+        }
+        write_image(draw_chart(chart), dir + "/error-vs-" + x_axis + ".png");
+    }
+}
+
 int run_study(const Args& args) {
     const std::string dir = args.get("out", "study");
+    if (args.has("plot-from")) {  // redraw the charts of an earlier study
+        const std::vector<uint8_t> bytes = read_file_bytes(args.get("plot-from"), uint64_t(1) << 30);
+        nlohmann::ordered_json study;
+        try {
+            study = nlohmann::ordered_json::parse(bytes.begin(), bytes.end());
+            if (::mkdir(dir.c_str(), 0777) != 0 && errno != EEXIST) throw Error(Status::io, "cannot create '" + dir + "'");
+            write_study_plots(study, dir);
+        } catch (const nlohmann::json::exception& e) {
+            throw Error(Status::invalid_input, "'" + args.get("plot-from") + "' is not a study.json: " + e.what());
+        }
+        std::printf("wrote %s/error-vs-bytes.png and %s/error-vs-time.png\n", dir.c_str(), dir.c_str());
+        return 0;
+    }
+    if (args.positional.empty()) throw Error(Status::usage, "study needs an input file (or --plot-from study.json)");
     std::vector<uint32_t> resolutions;
     for (const std::string& r : split_list("resolutions", args.get("resolutions", "16,24,32,48,64"), {}))
         resolutions.push_back(parse_uint("resolutions", r, 4, max_resolution));
@@ -123,7 +192,9 @@ int run_study(const Args& args) {
     const std::string json_text = j.dump(1) + "\n";
     write_file_bytes(dir + "/study.json", std::vector<uint8_t>(json_text.begin(), json_text.end()));
     write_file_bytes(dir + "/study.csv", std::vector<uint8_t>(csv.begin(), csv.end()));
-    std::printf("wrote %s/study.csv and %s/study.json (%zu configurations)\n", dir.c_str(), dir.c_str(), rows.size());
+    write_study_plots(j, dir);
+    std::printf("wrote %s/study.csv, study.json, error-vs-bytes.png and error-vs-time.png (%zu configurations)\n", dir.c_str(),
+                rows.size());
     return 0;
 }
 
@@ -133,15 +204,20 @@ const Command study_command = {
     "study",
     "measure the speed/accuracy trade of resolution, bits, endpoints and thickness",
     "IN [--out DIR] [--resolutions 16,24,...] [--bits 8,16] [--endpoints surface,center]\n"
-    "       [--thickness exact,voxel] [--lights N]",
+    "       [--thickness exact,voxel] [--lights N]\n"
+    "       lucent study --plot-from STUDY.json [--out DIR]",
     "Bakes IN for every combination of the knobs and measures each table by the\n"
     "error metric of ../shared/DESIGN.md section 4: over N light directions and\n"
     "every back-lit vertex, the table's thickness between the cells of the\n"
     "entry point and the vertex against the exact thickness, in voxels, as a\n"
     "fraction of the bounding-box diagonal and in transmittance (sigma from\n"
     "KHR_materials_volume); translucent shadow maps on the same samples. Writes\n"
-    "DIR/study.csv and DIR/study.json with bake time, peak RSS and LUT bytes.\n"
-    "The paper's configuration (voxel, center, 8 bits) is marked.",
+    "DIR/study.csv and DIR/study.json with bake time, peak RSS and LUT bytes,\n"
+    "and two charts: DIR/error-vs-bytes.png and DIR/error-vs-time.png (mean\n"
+    "error as a fraction of the diagonal; one curve per mode along resolution;\n"
+    "the paper's configuration, voxel/center/8 bits, ringed; translucent\n"
+    "shadow maps as a reference line). --plot-from redraws the charts of an\n"
+    "earlier study.json without baking.",
     {
         {"out", 'o', "DIR", "output folder (default: study)"},
         {"resolutions", 0, "LIST", "voxels along the longest axis (default 16,24,32,48,64)"},
@@ -149,11 +225,12 @@ const Command study_command = {
         {"endpoints", 0, "LIST", "surface and/or center (default both)"},
         {"thickness", 0, "LIST", "exact and/or voxel (default both)"},
         {"lights", 0, "N", "light directions of the metric (default 16)"},
+        {"plot-from", 0, "STUDY.json", "only redraw the charts of an earlier study"},
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},
         {"mesh", 0, "INDEX", "the mesh to study when several have baked media"},
         {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},
         {"threads", 'j', "K", "worker threads (default: all cores)"},
     },
-    1, 1, run_study};
+    0, 1, run_study};
 
 }  // namespace lucent::cli

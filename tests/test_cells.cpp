@@ -198,7 +198,7 @@ TEST_CASE("a box cavity on voxel boundaries: exact counts, no cells inside", "[c
     CHECK(r.cells.cells.size() <= 600u + 3 * 4 * 10 + 8);
 }
 
-TEST_CASE("a wall thinner than a voxel keeps its cavity sealed", "[cells]") {
+TEST_CASE("a wall thinner than a voxel keeps its cavity sealed", "[cells][extremes]") {
     // Outer box [0,10]^3, cavity [0.3,9.7]^3: walls of 0.3 voxel at N = 12.
     Primitive p;
     add_box(p, {0, 0, 0}, {10, 10, 10}, false);
@@ -247,7 +247,7 @@ TEST_CASE("cells are numbered along the Hilbert curve", "[cells]") {
     for (size_t id = 0; id < r.cells.cells.size(); ++id) REQUIRE(r.cells.cell_at(r.cells.cells[id].voxel) == id);
 }
 
-TEST_CASE("scaled, translated and rotated copies give the same cells", "[cells]") {
+TEST_CASE("scaled, translated and rotated copies give the same cells", "[cells][extremes]") {
     const Scene torus = make_sample("torus");
     const size_t m = cells_of(torus, 48).cells.cells.size();
     // Pure scale and translation keep the grid's relation to the mesh: equal
@@ -319,7 +319,7 @@ TEST_CASE("cells are bit-identical for 1, 2 and 8 threads", "[cells]") {
     }
 }
 
-TEST_CASE("grid lines through vertices and shared edges count once", "[cells]") {
+TEST_CASE("grid lines through vertices and shared edges count once", "[cells][extremes]") {
     // An octahedron |x| + |y| + |z| <= 4.5 at N = 11: voxel size 1, centres on
     // the integers, so grid lines run exactly through its six vertices and
     // across its shared edges. Exactly the integer points with
@@ -374,7 +374,7 @@ TEST_CASE("every grid line enters and leaves each medium equally often", "[cells
         }
 }
 
-TEST_CASE("a vertex exactly on a centre line far from the origin keeps its line", "[cells]") {
+TEST_CASE("a vertex exactly on a centre line far from the origin keeps its line", "[cells][extremes]") {
     // Found by review: with coordinates ~1e7 voxels from the origin, the
     // candidate-line range rounded a bound that equals a centre coordinate
     // past that centre, dropping one face's crossing and flooding the rest

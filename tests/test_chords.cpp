@@ -180,7 +180,7 @@ void add_tiled_box(Primitive& p, int lo, int hi, bool inward) {
         }
 }
 
-TEST_CASE("exact chords: box in box with centre endpoints, through edges and vertices, equal the exact value", "[chords]") {
+TEST_CASE("exact chords: box in box with centre endpoints, through edges and vertices, equal the exact value", "[chords][extremes]") {
     Primitive p;
     add_tiled_box(p, 0, 10, false);
     add_tiled_box(p, 3, 7, true);
@@ -211,7 +211,7 @@ TEST_CASE("exact chords: box in box with centre endpoints, through edges and ver
     WARN("box in box: " << through << " of " << chords << " chords through an edge or vertex; worst error " << worst);
 }
 
-TEST_CASE("exact chords: chords lying in a face count as inside (surface endpoints on a box)", "[chords]") {
+TEST_CASE("exact chords: chords lying in a face count as inside (surface endpoints on a box)", "[chords][extremes]") {
     Primitive p;
     add_box(p, {0, 0, 0}, {10, 10, 10}, false);
     add_box(p, {3, 3, 3}, {7, 7, 7}, true);
@@ -305,7 +305,7 @@ TEST_CASE("exact chords: torus equals the analytic torus-line length, within the
     CHECK(outside == 0);
 }
 
-TEST_CASE("exact chords agree with the CGAL reference engine, degenerate chords included", "[chords]") {
+TEST_CASE("exact chords agree with the CGAL reference engine, degenerate chords included", "[chords][extremes]") {
     struct Case {
         const char* name;
         Scene scene;
@@ -480,7 +480,7 @@ TEST_CASE("the EXR export holds the full symmetric table in mesh units", "[chord
     CHECK(asymmetric == 0);
 }
 
-TEST_CASE("exact chords do not depend on the mesh's scale or position (1e-6 to 1e6)", "[chords]") {
+TEST_CASE("exact chords do not depend on the mesh's scale or position (1e-6 to 1e6)", "[chords][extremes]") {
     const Scene base = make_sample("cube-cavity");
     const CellsResult r0 = cells_of(base, 12);
     const ChordTracer t0(r0.solid_ptrs, r0.cells.grid);
@@ -520,7 +520,7 @@ TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[c
     CHECK(wide.thickness == baseline.thickness);
 }
 
-TEST_CASE("two media: liquid filling the bottom of a hollow box, on its inner walls, each exact", "[chords][media]") {
+TEST_CASE("two media: liquid filling the bottom of a hollow box, on its inner walls, each exact", "[chords][media][extremes]") {
     // A: the walls of a hollow box (outer [-1,1]^3, cavity [-0.75,0.75]^3).
     // B: a box filling the cavity's lower half, its faces coincident with
     // five of the cavity's (the bottle's liquid on the glass, with boxes).

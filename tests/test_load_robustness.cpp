@@ -51,7 +51,7 @@ const Format formats[] = {{"glb", false}, {"obj", true}, {"off", true}, {"ply", 
 
 }  // namespace
 
-TEST_CASE("every truncated prefix is handled", "[robustness]") {
+TEST_CASE("every truncated prefix is handled", "[robustness][extremes]") {
     for (const Format& f : formats) {
         const std::vector<uint8_t> bytes = sample_bytes("prefix", f.ext, f.ascii);
         INFO(f.ext << (f.ascii ? " ascii" : " binary") << ", " << bytes.size() << " bytes");
@@ -72,7 +72,7 @@ TEST_CASE("every truncated prefix is handled", "[robustness]") {
     }
 }
 
-TEST_CASE("corrupted bytes are handled", "[robustness]") {
+TEST_CASE("corrupted bytes are handled", "[robustness][extremes]") {
     std::mt19937 rng(12345);  // fixed seed: the same corruptions every run
     for (const Format& f : formats) {
         const std::vector<uint8_t> bytes = sample_bytes("corrupt", f.ext, f.ascii);

@@ -97,7 +97,7 @@ TEST_CASE("lut round trip: raw and prans, 8 and 16 bits, smooth and noisy codes"
             }
 }
 
-TEST_CASE("lut round trip at the smallest tables: M = 1, 2, 3 and an all-zero channel", "[lut]") {
+TEST_CASE("lut round trip at the smallest tables: M = 1, 2, 3 and an all-zero channel", "[lut][extremes]") {
     for (uint32_t m : {1u, 2u, 3u}) {
         LutContent c = make_content(m, 1, 8, 5);
         c.channels[0].scale = 0.0;
@@ -209,7 +209,7 @@ TEST_CASE("cell_of finds a cell's voxel, its neighbours within the radius, and n
     CHECK(lut.cell_of(far, 65535) == nearest);
 }
 
-TEST_CASE("grids beyond 1e30 are refused and a float-rounded point still finds its cell at the grid edge", "[lut]") {
+TEST_CASE("grids beyond 1e30 are refused and a float-rounded point still finds its cell at the grid edge", "[lut][extremes]") {
     // The writer refuses them (the reader's side is a conformance vector).
     LutContent c = make_content(5, 1, 8, 0);
     c.grid.origin = {1e300, 0.0, 0.0};
@@ -240,7 +240,7 @@ TEST_CASE("grids beyond 1e30 are refused and a float-rounded point still finds i
     CHECK(lut_load(file.data(), file.size(), lut) == LutResult::ok);
 }
 
-TEST_CASE("thickness is code times scale and transmittance stays finite between 0 and 1", "[lut]") {
+TEST_CASE("thickness is code times scale and transmittance stays finite between 0 and 1", "[lut][extremes]") {
     const LutContent c = make_content(30, 2, 16, 3);
     const std::vector<uint8_t> file = encode_lut(c);
     Lut lut;

@@ -161,7 +161,7 @@ TEST_CASE("against the exact image the LUT beats translucent shadow maps on the 
     CHECK_THROWS_AS(render(*load_render_asset(baked_sample("torus")), small_view(), RenderMethod::exact, RenderBackend::gl), Error);
 }
 
-TEST_CASE("extreme attenuation renders finite images that agree between GL and CPU", "[render]") {
+TEST_CASE("extreme attenuation renders finite images that agree between GL and CPU", "[render][extremes]") {
     // sigma = +inf (attenuation colour 0), huge sigma * d, sigma = 0.
     Scene scene = load_scene(source_dir + "/samples/cube-cavity.glb");
     REQUIRE(scene.materials.size() == 1);

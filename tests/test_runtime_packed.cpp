@@ -19,7 +19,7 @@ TEST_CASE("packed_index is a symmetric bijection onto 0 .. M(M+1)/2 - 1", "[runt
     }
 }
 
-TEST_CASE("packed index math does not overflow at the largest tables", "[runtime]") {
+TEST_CASE("packed index math does not overflow at the largest tables", "[runtime][extremes]") {
     // M = 65535 is the format's limit; its table has more than 2^31 entries.
     CHECK(lucent::packed_count(65535) == 2147450880ull);
     CHECK(lucent::packed_index(65534, 65534) == 2147450879ull);

@@ -56,7 +56,7 @@ TEST_CASE("a closed tetrahedron", "[solids]") {
     CHECK(c.bounds[1] == Vec3{1, 1, 1});
 }
 
-TEST_CASE("defects are counted", "[solids]") {
+TEST_CASE("defects are counted", "[solids][extremes]") {
     SECTION("inside out: negative volume, still oriented") {
         Primitive p = tetra();
         for (size_t t = 0; t < p.indices.size(); t += 3) std::swap(p.indices[t + 1], p.indices[t + 2]);
@@ -140,7 +140,7 @@ TEST_CASE("welding joins split seams exactly and keeps the original vertex map",
     CHECK_FALSE(check_solid(build_solids(scene_of({p}))[0]).closed());
 }
 
-TEST_CASE("media are grouped by material, and only translucent ones are baked", "[solids]") {
+TEST_CASE("media are grouped by material, and only translucent ones are baked", "[solids][extremes]") {
     Scene s = scene_of({tetra(0.0), tetra(3.0)});
     Material opaque;
     opaque.name = "opaque";

@@ -180,7 +180,8 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
     }
 
     // Cells: voxels overlapping visible triangles; the representative surface
-    // point is the triangle point in the voxel nearest its centre.
+    // point is the triangle point in the voxel nearest its centre (distances
+    // rounded to 2^-24 voxel^2, ties to the lowest (solid, triangle)).
     // Each thread collects candidates for its triangles; merging keeps, per
     // voxel, the nearest point with ties broken by (solid, triangle), a total
     // order, so the result is the same for any thread count and split.
@@ -256,7 +257,14 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                         if (upper_only) continue;
                         const Vec3 p = polygon_point(part, box);
                         const Vec3 centre = g.centre(i, j, k);
-                        const double d2 = distance_squared(p, centre);
+                        // The distance in voxel units, rounded to 2^-24 voxel^2:
+                        // points that tie (a face on a voxel boundary offers
+                        // several equally near points) then tie at every scale
+                        // and position, and the (solid, triangle) order picks
+                        // the same one; unrounded, the last bits of a scaled
+                        // mesh's coordinates picked among them.
+                        const double d2 =
+                            std::floor(distance_squared(p, centre) / (g.voxel_size * g.voxel_size) * 16777216.0 + 0.5);
                         const size_t id = g.index(i, j, k);
                         offer(local, id, p, d2, uint32_t(m), uint32_t(t), {component});
                     }

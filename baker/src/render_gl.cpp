@@ -134,12 +134,13 @@ TableTextures upload_table(const RenderTable& table) {
     TableTextures t;
     const Lut& lut = table.lut;
     const uint64_t count = packed_count(lut.cell_count());
-    // Layers of W x W texels; W at most 2048 (what GLES and WebGL2 guarantee).
-    t.lut_width = int(std::min<uint64_t>(2048, std::max<uint64_t>(1, uint64_t(std::ceil(std::sqrt(double(count)))))));
+    // Layers of W x W texels, four channels per texel, in groups of layers
+    // (packed.hpp); W at most 2048 (what GLES and WebGL2 guarantee).
+    const PackedTextureLayout layout = packed_texture_layout(lut.cell_count(), lut.channel_count());
+    t.lut_width = int(layout.width);
     const uint64_t per_layer = uint64_t(t.lut_width) * uint64_t(t.lut_width);
-    t.layers_per_group = int((count + per_layer - 1) / per_layer);
-    // Four channels per texel (RGBA), in groups of layers.
-    const uint32_t groups = (lut.channel_count() + 3) / 4;
+    t.layers_per_group = int(layout.layers_per_group);
+    const uint32_t groups = layout.groups;
     const bool wide = lut.bits() == 16;
     const size_t bytes = wide ? 2 : 1;
     GLint max_layers = 0;

@@ -85,8 +85,12 @@ std::vector<Solid> build_solids(const Scene& scene) {
                     if (inserted) s.points.push_back(prim.positions[v]);
                     src.welded[v] = it->second;
                 }
-                for (size_t t = 0; t + 2 < prim.indices.size(); t += 3)
-                    s.triangles.push_back({src.welded[prim.indices[t]], src.welded[prim.indices[t + 1]], src.welded[prim.indices[t + 2]]});
+                for (size_t t = 0; t + 2 < prim.indices.size(); t += 3) {
+                    const std::array<uint32_t, 3> tri{src.welded[prim.indices[t]], src.welded[prim.indices[t + 1]],
+                                                      src.welded[prim.indices[t + 2]]};
+                    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) ++s.dropped_triangles;
+                    else s.triangles.push_back(tri);
+                }
                 s.original_vertices += prim.positions.size();
                 s.sources.push_back(std::move(src));
             }
@@ -106,6 +110,7 @@ SolidCheck check_solid(const Solid& solid, const CheckOptions& options) {
     std::vector<EdgeUse> uses;
     uses.reserve(T.size() * 3);
     std::vector<char> degenerate(T.size(), 0);
+    r.degenerate_triangles = solid.dropped_triangles;
     for (size_t t = 0; t < T.size(); ++t) {
         const auto& tri = T[t];
         if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] ||

@@ -33,6 +33,12 @@ struct Solid {
     };
     std::vector<Source> sources;
     size_t original_vertices = 0;
+    // Triangles left out because two of their corners weld to one point
+    // (a repeated index, or two vertices at the same position): an edge
+    // walked there and back, with no area and no orientation, that seals
+    // no crack. Kept, they would make that edge look non-manifold. Zero-area
+    // triangles with three distinct corners stay: they can seal a T-junction.
+    size_t dropped_triangles = 0;
 };
 
 // Groups every mesh's primitives by material and welds each group.
@@ -43,7 +49,7 @@ struct SolidCheck {
     size_t boundary_edges = 0;      // edges with one incident triangle
     size_t nonmanifold_edges = 0;   // edges with more than two
     size_t misoriented_edges = 0;   // two-triangle edges traversed the same way by both
-    size_t degenerate_triangles = 0;  // repeated vertex or zero area (exact test)
+    size_t degenerate_triangles = 0;  // repeated vertex (Solid::dropped_triangles) or zero area (exact test)
     size_t self_intersections = 0;  // intersecting triangle pairs found (capped)
     bool self_intersections_capped = false;
     size_t components = 0;          // vertex-connected components

@@ -54,7 +54,8 @@ add_library(lucent_baker STATIC
   src/render.cpp
   src/render_gl.cpp
   src/accuracy.cpp
-  src/plot.cpp)
+  src/plot.cpp
+  src/fixed_lights.cpp)
 add_library(lucent::baker ALIAS lucent_baker)
 target_include_directories(lucent_baker PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                            PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")

@@ -2,6 +2,10 @@
 // stderr as "lucent: error: ...", and --json that parses.
 #include <catch2/catch.hpp>
 
+#include "lucent/baker/render.hpp"
+#include "lucent/baker/samples.hpp"
+#include "lucent/baker/write.hpp"
+
 #include <nlohmann/json.hpp>
 #include <openvdb/openvdb.h>
 
@@ -427,4 +431,74 @@ TEST_CASE("lucent bake --max-error picks the smallest table that meets the error
     CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error fast").exit_code == 1);
     CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error -1").exit_code == 1);
     CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 0.5 --resolution 8").exit_code == 1);
+}
+
+TEST_CASE("lucent bake --light-dir writes a reduced table that renders that light as the full table does", "[cli][fixed_lights]") {
+    const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-fixed-light";
+    const std::string full = work + "-full.glb", reduced = work + "-reduced.glb", report = work + ".json";
+    REQUIRE(run_cli("bake '" + samples + "torus.glb' -o '" + full + "' --resolution 24").exit_code == 0);
+    const Run r = run_cli("bake '" + samples + "torus.glb' -o '" + reduced + "' --resolution 24 --light-dir -0.4,0.5,-1 -r '" + report + "'");
+    REQUIRE(r.exit_code == 0);
+    CHECK(r.out.find("reduced to 1 light direction") != std::string::npos);
+    const nlohmann::json j = nlohmann::json::parse(slurp(report));
+    const auto& red = j["reduced_for_lights"];
+    CHECK(red["pairs_kept"].get<uint64_t>() < red["pairs"].get<uint64_t>() / 10);
+    CHECK(red["file_bytes"].get<uint64_t>() * 4 < red["full_file_bytes"].get<uint64_t>());
+    CHECK(slurp(reduced).size() < slurp(full).size());
+    // The runtime path: the renderer reads the reduced table through the
+    // same format and shading; for its light the per-vertex image is the
+    // full table's, and for another light it is not.
+    const auto a = lucent::load_render_asset(full), b = lucent::load_render_asset(reduced);
+    lucent::RenderView view;
+    view.width = view.height = 96;
+    view.light_size = 256;
+    view.light_dir = {-0.4, 0.5, -1.0};
+    const lucent::Image fa = lucent::render(*a, view, lucent::RenderMethod::lut, lucent::RenderBackend::cpu);
+    const lucent::Image fb = lucent::render(*b, view, lucent::RenderMethod::lut, lucent::RenderBackend::cpu);
+    CHECK(lucent::image_rmse(fa, fb) < 1e-3);
+    view.light_dir = {1.0, 0.0, 0.2};
+    const lucent::Image sa = lucent::render(*a, view, lucent::RenderMethod::lut, lucent::RenderBackend::cpu);
+    const lucent::Image sb = lucent::render(*b, view, lucent::RenderMethod::lut, lucent::RenderBackend::cpu);
+    CHECK(lucent::image_rmse(sa, sb) > 0.02);
+    CHECK(run_cli("bake '" + samples + "torus.glb' -o '" + reduced + "' --light-cone 5").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "torus.glb' -o '" + reduced + "' --light-dir 0,0,1 --light-cone 95").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "torus.glb' -o '" + reduced + "' --light-dir 0,0,0").exit_code == 1);
+}
+
+TEST_CASE("lucent bake --scene-lights takes the input's KHR_lights_punctual directional lights in the mesh's space", "[cli][fixed_lights]") {
+    const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-scene-lights";
+    // The torus as .gltf, plus a directional light on a node turned 90
+    // degrees about +Y: it shines along -X, so towards it is +X (with the
+    // quaternion's rounding, z = -2.2e-16; exactly axis-aligned rays graze
+    // the torus differently, so the test gives --light-dir the same value).
+    lucent::write_scene(lucent::make_sample("torus"), work + ".gltf");
+    nlohmann::json g = nlohmann::json::parse(slurp(work + ".gltf"));
+    const std::string unlit = work + "-unlit.gltf";
+    {
+        std::FILE* f = std::fopen(unlit.c_str(), "wb");
+        const std::string text = g.dump();
+        std::fwrite(text.data(), 1, text.size(), f);
+        std::fclose(f);
+    }
+    g["extensionsUsed"].push_back("KHR_lights_punctual");
+    g["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "directional"}, {"name", "sun"}}};
+    g["nodes"].push_back({{"name", "sun"}, {"rotation", {0.0, 0.70710678118654752, 0.0, 0.70710678118654752}},
+                          {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+    g["scenes"][0]["nodes"].push_back(g["nodes"].size() - 1);
+    const std::string lit = work + "-lit.gltf";
+    {
+        std::FILE* f = std::fopen(lit.c_str(), "wb");
+        const std::string text = g.dump();
+        std::fwrite(text.data(), 1, text.size(), f);
+        std::fclose(f);
+    }
+    const std::string a = work + "-scene.json", b = work + "-dir.json";
+    REQUIRE(run_cli("bake '" + lit + "' -o '" + work + "-a.tlut' --resolution 16 --scene-lights -r '" + a + "'").exit_code == 0);
+    REQUIRE(run_cli("bake '" + lit + "' -o '" + work + "-b.tlut' --resolution 16 --light-dir 1,0,-2.220446049250313e-16 -r '" + b + "'").exit_code == 0);
+    const nlohmann::json ja = nlohmann::json::parse(slurp(a)), jb = nlohmann::json::parse(slurp(b));
+    CHECK(ja["reduced_for_lights"]["light_directions"] == 1);
+    CHECK(ja["reduced_for_lights"]["pairs_kept"] == jb["reduced_for_lights"]["pairs_kept"]);
+    CHECK(ja["reduced_for_lights"]["file_bytes"] == jb["reduced_for_lights"]["file_bytes"]);
+    // No light in the input: a usage error, not a silent full table.
+    CHECK(run_cli("bake '" + unlit + "' -o '" + work + "-c.tlut' --resolution 16 --scene-lights").exit_code == 1);
 }

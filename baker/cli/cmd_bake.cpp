@@ -5,6 +5,7 @@
 #include "lucent/baker/accuracy.hpp"
 #include "lucent/baker/chords.hpp"
 #include "lucent/baker/error.hpp"
+#include "lucent/baker/fixed_lights.hpp"
 #include "lucent/baker/gltf_bake.hpp"
 #include "lucent/baker/load.hpp"
 #include "lucent/baker/lut.hpp"
@@ -150,6 +151,16 @@ int run_bake(const Args& args) {
     if (thickness != "voxel" && thickness != "exact")
         throw Error(Status::usage, "--thickness must be exact or voxel, not '" + thickness + "'");
     uint32_t bits = args.has("bits") ? parse_uint("bits", args.get("bits"), 8, 16) : 8;
+    FixedLights lights;
+    for (const std::string& d : args.all("light-dir")) lights.directions.push_back(parse_vec3("light-dir", d));
+    if (args.has("light-cone")) {
+        if (lights.directions.empty() && !args.has("scene-lights"))
+            throw Error(Status::usage, "--light-cone needs --light-dir or --scene-lights");
+        char tail = 0;
+        if (std::sscanf(args.get("light-cone").c_str(), "%lf%c", &lights.cone_degrees, &tail) != 1 || !(lights.cone_degrees >= 0.0) ||
+            !(lights.cone_degrees <= 90.0))
+            throw Error(Status::usage, "--light-cone takes degrees from 0 to 90, not '" + args.get("light-cone") + "'");
+    }
     if (bits != 8 && bits != 16) throw Error(Status::usage, "--bits must be 8 or 16");
     const std::string media = args.get("media", "separate");
     if (media != "separate" && media != "merged") throw Error(Status::usage, "--media must be separate or merged");
@@ -213,7 +224,40 @@ int run_bake(const Args& args) {
         } else {
             for (const Solid& s : r.solids) names.push_back(s.name);
         }
-        const LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names);
+        LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names);
+        // The stored table's error against the reference, on the full table
+        // (a reduced table's zeroed pairs are not errors).
+        nlohmann::ordered_json accuracy;
+        if (!report_path.empty()) accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut);
+        nlohmann::ordered_json reduction;
+        // --scene-lights: the scene's directional lights in this mesh's space,
+        // once per instance (a vector maps through the inverse linear part).
+        FixedLights mesh_lights = lights;
+        if (args.has("scene-lights")) {
+            if (scene.directional_lights.empty())
+                throw Error(Status::usage, "--scene-lights: the input places no KHR_lights_punctual directional light");
+            for (const Instance& inst : scene.instances) {
+                if (inst.mesh != r.mesh) continue;
+                const Mat4 inv = invert_affine(inst.world);
+                for (const Vec3& w : scene.directional_lights) {
+                    const Vec3 d{inv[0] * w[0] + inv[4] * w[1] + inv[8] * w[2], inv[1] * w[0] + inv[5] * w[1] + inv[9] * w[2],
+                                 inv[2] * w[0] + inv[6] * w[1] + inv[10] * w[2]};
+                    if (d[0] != 0.0 || d[1] != 0.0 || d[2] != 0.0) mesh_lights.directions.push_back(d);
+                }
+            }
+        }
+        if (!mesh_lights.directions.empty()) {
+            timer.stage("reduce");
+            const uint64_t full_bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near).size();
+            const LightReduction red = reduce_to_lights(r, mesh_lights, lut);
+            reduction = {{"light_directions", mesh_lights.directions.size()}, {"cone_degrees", mesh_lights.cone_degrees},
+                         {"directions_sampled", red.directions}, {"pairs", red.pairs}, {"pairs_kept", red.pairs_kept},
+                         {"full_file_bytes", full_bytes}};
+            std::printf("%s: reduced to %zu light direction(s) (%zu sampled): %llu of %llu pairs kept (%.2f%%)\n", out.c_str(),
+                        mesh_lights.directions.size(), red.directions, static_cast<unsigned long long>(red.pairs_kept),
+                        static_cast<unsigned long long>(red.pairs), red.pairs ? 100.0 * double(red.pairs_kept) / double(red.pairs) : 0.0);
+            timer.stage("encode");
+        }
         std::vector<uint8_t> bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near);
         const uint64_t values = packed_count(uint32_t(lut.cells.size())) * lut.channels.size();
         std::printf("%s: mesh %d, %zu cells, %zu channel(s), %u bits, LUT %llu bytes (%.3f bits per value)\n", out.c_str(),
@@ -239,8 +283,12 @@ int run_bake(const Args& args) {
                         {"raw_bytes", values * (bits / 8)},
                         {"file_bytes", bytes.size()},
                         {"bits_per_value", 8.0 * double(bytes.size()) / double(values)}};
+            if (!reduction.is_null()) {
+                reduction["file_bytes"] = bytes.size();
+                j["reduced_for_lights"] = reduction;
+            }
             j["accuracy"] = {{"reference", "CGAL reference engine (ReferenceChordTracer), closed-solid thickness"},
-                             {"channels", accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut)}};
+                             {"channels", accuracy}};
             mesh_reports.push_back(j);
         }
         if (gltf_out) tables.push_back(baked_table(scene, r, chords_job.merge_media, std::move(bytes)));
@@ -332,6 +380,9 @@ const Command bake_command = {
         {"codec", 0, "NAME", "prans (default, lossless) or raw"},
         {"near-lossless", 0, "E", "prans within E codes of the quantized table (0..15, default 0: lossless)"},
         {"max-error", 0, "E", "choose resolution and bits: the smallest whose mean error (DESIGN.md's metric) is at most E, in voxels (0.5), diagonal fraction (0.002d) or transmittance (0.01t); --resolution is then the largest tried (default 256)"},
+        {"light-dir", 0, "X,Y,Z", "lights fixed relative to the object, towards the light in mesh space (repeatable): keep only the pairs they use (a reduced table, much smaller; other lights read 0)", true},
+        {"scene-lights", 0, "", "like --light-dir, for each KHR_lights_punctual directional light the input places (per instance of the mesh)"},
+        {"light-cone", 0, "DEG", "with --light-dir or --scene-lights: each light may move within this half-angle (0..90, default 0)"},
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},
         {"mesh", 0, "INDEX", "the mesh to bake when several have baked media"},
         {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},

@@ -36,9 +36,11 @@ int run_validate(const Args& args) {
         Lut lut;
         r = lut_decode(view, lut);
         if (r != LutResult::ok) throw_invalid(what, r, "decode");
+        const LutLights lights = read_lut_lights(table.tlut.data(), table.tlut.size());  // INVALID_LIGHTS throws
         std::printf("%s: valid .tlut (format version %u): %u cells, %u channel(s), %u bits, %llu bytes", what.c_str(),
                     view.format_version, view.cell_count, view.channel_count, view.bits,
                     static_cast<unsigned long long>(view.file_bytes));
+        if (!lights.directions.empty()) std::printf("; reduced for %zu fixed light(s)", lights.directions.size());
         if (gltf) std::printf("; %zu primitive(s) with cell IDs", table.primitives.size());
         std::printf("\n");
     }
@@ -55,6 +57,7 @@ nlohmann::ordered_json inspect_table(const std::string& path, const std::vector<
         r = lut_decode(view, lut);
         if (r != LutResult::ok) throw_invalid(path, r, "decode");
     }
+    const LutLights lights = read_lut_lights(bytes.data(), bytes.size());
     const uint64_t values = packed_count(view.cell_count);
     const uint64_t raw = values * (view.bits / 8);
     const LutGrid& g = view.grid;
@@ -81,6 +84,8 @@ nlohmann::ordered_json inspect_table(const std::string& path, const std::vector<
                              {"bits_per_value", 8.0 * double(ch.section_bytes) / double(values)}});
         j["channel_list"] = chans;
         j["skipped_sections"] = view.skipped_sections;
+        if (!lights.directions.empty())
+            j["reduced_for_lights"] = {{"directions", lights.directions}, {"cone_degrees", lights.cone_degrees}};
         if (want_cells) {
             nlohmann::ordered_json list = nlohmann::ordered_json::array();
             for (uint32_t id = 0; id < lut.cell_count(); ++id) {
@@ -112,6 +117,11 @@ nlohmann::ordered_json inspect_table(const std::string& path, const std::vector<
                     double(raw) / double(ch.section_bytes));
     }
     if (view.skipped_sections) std::printf("  optional sections skipped: %u\n", view.skipped_sections);
+    if (!lights.directions.empty()) {
+        std::printf("  reduced for %zu fixed light(s), cone %.9g degrees (pairs other lights need read 0):\n", lights.directions.size(),
+                    lights.cone_degrees);
+        for (const auto& d : lights.directions) std::printf("    towards %.9g %.9g %.9g\n", d[0], d[1], d[2]);
+    }
     if (want_cells)
         for (uint32_t id = 0; id < lut.cell_count(); ++id) {
             const LutCell& c = lut.cells()[id];

@@ -13,15 +13,6 @@
 namespace lucent::cli {
 namespace {
 
-Vec3 parse_vec3(const std::string& name, const std::string& value) {
-    Vec3 v{};
-    char tail = 0;
-    if (std::sscanf(value.c_str(), "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &tail) != 3)
-        throw Error(Status::usage, "--" + name + " takes X,Y,Z (three numbers), not '" + value + "'");
-    if (!(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > 0)) throw Error(Status::usage, "--" + name + " must not be the zero vector");
-    return v;
-}
-
 int run_render(const Args& args) {
     if (!args.has("output")) throw Error(Status::usage, "missing -o OUT.png|OUT.exr");
     const std::string out = args.get("output");

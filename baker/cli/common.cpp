@@ -113,4 +113,13 @@ void ProgressBar::update(double fraction) {
     std::fflush(stderr);
 }
 
+Vec3 parse_vec3(const std::string& name, const std::string& value) {
+    Vec3 v{};
+    char tail = 0;
+    if (std::sscanf(value.c_str(), "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &tail) != 3)
+        throw Error(Status::usage, "--" + name + " takes X,Y,Z (three numbers), not '" + value + "'");
+    if (!(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > 0)) throw Error(Status::usage, "--" + name + " must not be the zero vector");
+    return v;
+}
+
 }  // namespace lucent::cli

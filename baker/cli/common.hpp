@@ -22,6 +22,9 @@ namespace lucent::cli {
 // --resolution, --material, --mesh, --no-self-intersections.
 CellsJob cells_job_from(const Args& args);
 
+// X,Y,Z for option --name: three numbers, not all zero; else Error(Status::usage).
+Vec3 parse_vec3(const std::string& name, const std::string& value);
+
 // --endpoints surface|center (default surface).
 Endpoints endpoints_from(const Args& args);
 

@@ -34,9 +34,10 @@ struct Samples {
 
 AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const AccuracyJob& job) {
     AccuracyReport report;
-    report.light_directions = job.light_directions;
+    const uint32_t directions = job.directions.empty() ? job.light_directions : uint32_t(job.directions.size());
+    report.light_directions = directions;
     const uint32_t channels = lut.channel_count();
-    if (channels == 0 || lut.cell_count() == 0 || job.light_directions == 0) return report;
+    if (channels == 0 || lut.cell_count() == 0 || directions == 0) return report;
     std::vector<std::array<double, 3>> sigma = job.sigma;
     if (sigma.empty()) sigma.assign(channels, {1.0, 1.0, 1.0});
     sigma.resize(channels, {1.0, 1.0, 1.0});
@@ -78,12 +79,18 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
     const double diagonal = length(sub(hi, lo)), voxel = r.cells.grid.voxel_size;
 
-    std::vector<Samples> per(job.light_directions);
-    tbb::parallel_for(uint32_t(0), job.light_directions, [&](uint32_t d) {
-        // A Fibonacci sphere: evenly spread, the same for every run.
-        const double z = 1.0 - 2.0 * (d + 0.5) / job.light_directions, rho = std::sqrt(std::max(0.0, 1.0 - z * z));
-        const double phi = d * 2.399963229728653;  // the golden angle
-        const Vec3 L = {rho * std::cos(phi), rho * std::sin(phi), z};
+    std::vector<Samples> per(directions);
+    tbb::parallel_for(uint32_t(0), directions, [&](uint32_t d) {
+        Vec3 L;
+        if (!job.directions.empty()) {
+            const auto& given = job.directions[d];
+            L = mul(Vec3{given[0], given[1], given[2]}, 1.0 / length(Vec3{given[0], given[1], given[2]}));
+        } else {
+            // A Fibonacci sphere: evenly spread, the same for every run.
+            const double z = 1.0 - 2.0 * (d + 0.5) / directions, rho = std::sqrt(std::max(0.0, 1.0 - z * z));
+            const double phi = d * 2.399963229728653;  // the golden angle
+            L = {rho * std::cos(phi), rho * std::sin(phi), z};
+        }
         Samples& out = per[d];
         std::vector<double> exact(std::max<size_t>(channels, r.solids.size()));
         for (size_t s = 0; s < r.solids.size(); ++s)

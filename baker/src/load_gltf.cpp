@@ -427,6 +427,17 @@ void collect_instances(const tinygltf::Model& model, int root, Scene& scene) {
             inst.world = world;
             scene.instances.push_back(inst);
         }
+        // A directional light shines along the node's -Z: towards it is +Z.
+        const auto ext = node.extensions.find("KHR_lights_punctual");
+        if (ext != node.extensions.end() && ext->second.IsObject() && ext->second.Has("light") &&
+            ext->second.Get("light").IsNumber()) {
+            const double index = ext->second.Get("light").GetNumberAsDouble();
+            if (index >= 0 && index < double(model.lights.size()) && model.lights[size_t(index)].type == "directional") {
+                const Vec3 z{world[8], world[9], world[10]};  // the third column: the image of +Z
+                const double n = std::sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+                if (n > 0 && std::isfinite(n)) scene.directional_lights.push_back({z[0] / n, z[1] / n, z[2] / n});
+            }
+        }
         // Reversed, so instances come out in depth-first document order.
         for (auto it = node.children.rbegin(); it != node.children.rend(); ++it) stack.push_back({*it, world});
     }

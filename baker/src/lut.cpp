@@ -383,7 +383,11 @@ std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t 
         if (!std::isfinite(ch.scale) || ch.scale < 0.0)
             throw Error(Status::usage, "channel scales must be finite and not negative");
     }
-    const uint32_t sections = 1 + uint32_t(lut.channels.size());
+    if (lut.lights.directions.size() > lut_max_light_directions)
+        throw Error(Status::usage, "at most " + std::to_string(lut_max_light_directions) + " light directions");
+    if (!(lut.lights.cone_degrees >= 0.0 && lut.lights.cone_degrees <= 90.0)) throw Error(Status::usage, "the light cone is 0 to 90 degrees");
+    const bool lights = !lut.lights.directions.empty();
+    const uint32_t sections = 1 + uint32_t(lut.channels.size()) + (lights ? 1 : 0);
 
     std::vector<uint8_t> out(lut_identifier, lut_identifier + sizeof lut_identifier);
     put_u32(out, lut_format_version_1);
@@ -452,6 +456,16 @@ std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t 
         end_section(c + 1, start);
     }
 
+    if (lights) {  // section 5.5
+        start = begin_section(sections - 1, lut_section_lights, 0);
+        put_u32(out, uint32_t(lut.lights.directions.size()));
+        put_u32(out, 0);  // reserved
+        put_f64(out, lut.lights.cone_degrees);
+        for (const auto& d : lut.lights.directions)
+            for (double v : d) put_f64(out, v);
+        end_section(sections - 1, start);
+    }
+
     set_u64(out, 72, out.size());
     uint32_t crc = lut_detail::crc32c_update(0, out.data(), 92);
     crc = lut_detail::crc32c_update(crc, out.data() + table_at, size_t(sections) * lut_section_entry_bytes);
@@ -473,6 +487,40 @@ void write_file_bytes(const std::string& path, const std::vector<uint8_t>& bytes
 
 std::vector<uint8_t> read_file_bytes(const std::string& path, uint64_t max_bytes) {
     return detail::read_file(path, max_bytes);
+}
+
+}  // namespace lucent
+
+namespace lucent {
+
+LutLights read_lut_lights(const uint8_t* data, size_t size) {
+    using namespace lut_detail;
+    LutLights lights;
+    if (size < lut_header_bytes) return lights;
+    const uint32_t sections = load_u32(data + 36);
+    for (uint32_t s = 0; s < sections; ++s) {
+        const uint64_t e = lut_header_bytes + uint64_t(s) * lut_section_entry_bytes;
+        if (e + lut_section_entry_bytes > size || load_u32(data + e) != lut_section_lights) continue;
+        const uint64_t offset = load_u64(data + e + 8), length = load_u64(data + e + 16);
+        if (offset > size || length > size - offset || length < 16)
+            throw Error(Status::invalid_input, "INVALID_LIGHTS: the LIGHTS section is shorter than its 16-byte header");
+        const uint8_t* p = data + offset;
+        const uint32_t count = load_u32(p);
+        if (count == 0 || count > lut_max_light_directions || length != 16 + uint64_t(count) * 24 || load_u32(p + 4) != 0)
+            throw Error(Status::invalid_input, "INVALID_LIGHTS: the LIGHTS section's count and length disagree");
+        lights.cone_degrees = load_f64(p + 8);
+        if (!(lights.cone_degrees >= 0.0 && lights.cone_degrees <= 90.0))
+            throw Error(Status::invalid_input, "INVALID_LIGHTS: the cone is outside 0..90 degrees");
+        for (uint32_t d = 0; d < count; ++d) {
+            std::array<double, 3> v{};
+            for (size_t a = 0; a < 3; ++a) v[a] = load_f64(p + 16 + 24 * uint64_t(d) + 8 * a);
+            const double n = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            if (!(std::fabs(n - 1.0) <= 1e-6)) throw Error(Status::invalid_input, "INVALID_LIGHTS: a direction is not of unit length");
+            lights.directions.push_back(v);
+        }
+        break;
+    }
+    return lights;
 }
 
 }  // namespace lucent

@@ -84,6 +84,9 @@ constexpr double lut_max_coordinate = 1e30;  // the grid's extent, so points fit
 
 constexpr uint32_t lut_section_cells = 1;
 constexpr uint32_t lut_section_channel = 2;
+// Optional (readers may skip it): the fixed lights a reduced table keeps the
+// pairs of (format/SPEC.md section 5.5).
+constexpr uint32_t lut_section_lights = 0x80000001u;
 constexpr uint32_t lut_section_optional_bit = 0x80000000u;  // readers skip unknown kinds with this bit
 
 constexpr uint32_t lut_codec_raw = 0;

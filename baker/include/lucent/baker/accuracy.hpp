@@ -44,7 +44,10 @@ struct AccuracyReport {
 };
 
 struct AccuracyJob {
-    uint32_t light_directions = 32;
+    uint32_t light_directions = 32;  // on a Fibonacci sphere
+    // When not empty: these directions (towards the light, any length)
+    // instead of the sphere; light_directions is then ignored.
+    std::vector<std::array<double, 3>> directions;
     // sigma[c] per colour, per mesh unit, for channel c of the table; empty:
     // 1 per mesh unit for every channel.
     std::vector<std::array<double, 3>> sigma;

@@ -39,12 +39,22 @@ struct LutChannel {
     std::vector<uint16_t> codes16;
 };
 
+constexpr size_t lut_max_light_directions = 65536;
+
+// The fixed lights of a reduced table (fixed_lights.hpp), written as the
+// optional LIGHTS section when directions is not empty.
+struct LutLights {
+    std::vector<std::array<double, 3>> directions;  // unit, towards the lights, mesh space
+    double cone_degrees = 0.0;
+};
+
 struct LutContent {
     uint32_t bits = 8;  // 8 or 16
     Endpoints endpoints = Endpoints::surface;
     Grid grid;
     std::vector<LutCellRecord> cells;
     std::vector<LutChannel> channels;
+    LutLights lights;  // empty: the table holds every pair
 };
 
 // The cells of a Cells result as stored: voxel coordinates and the chosen
@@ -73,6 +83,11 @@ std::vector<uint8_t> encode_lut(const LutContent& content, LutCodec codec = LutC
 
 // Writes bytes to path through a temporary file renamed over it, so a
 // failed write never leaves a partial file. Throws Error(Status::io).
+// The LIGHTS section of a .tlut that lut_load() accepted (empty directions
+// when it has none). Throws Error(Status::invalid_input) for a LIGHTS
+// section that breaks format/SPEC.md section 5.5.
+LutLights read_lut_lights(const uint8_t* data, size_t size);
+
 void write_file_bytes(const std::string& path, const std::vector<uint8_t>& bytes);
 
 // Reads a whole file of at most max_bytes. Throws Error(Status::io) when it

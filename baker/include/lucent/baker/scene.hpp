@@ -87,6 +87,9 @@ struct Scene {
     std::vector<Mesh> meshes;
     std::vector<Material> materials;
     std::vector<Instance> instances;
+    // KHR_lights_punctual directional lights placed by the scene's nodes:
+    // world space, unit length, towards the light (the node's +Z).
+    std::vector<Vec3> directional_lights;
     // Non-fatal findings of the loader (skipped primitives, ignored data).
     std::vector<std::string> warnings;
 

@@ -72,3 +72,21 @@ TEST_CASE("the exact table's error shrinks as the resolution grows", "[accuracy]
         previous = m.report.lut.diagonal.mean;
     }
 }
+
+TEST_CASE("the bottle at the paper's 56: lucent's default has at most a third of the paper configuration's error", "[accuracy]") {
+    // Two media, the thin glass: the hardest of the paper's scenes for the
+    // cells. Fewer light directions than docs/study.md's 16, the same rule.
+    CellsJob job;
+    job.resolution = 56;
+    const CellsResult r = run_to_cells(load_scene(std::string(LUCENT_SOURCE_DIR) + "/samples/bottle.glb"), job);
+    const Measured lucent_default = measure(r, true, Endpoints::surface, 8);
+    const Measured paper = measure(r, false, Endpoints::centre, 8);
+    INFO("mean |error| in voxels: lucent " << lucent_default.report.lut.voxels.mean << " (" << lucent_default.bytes
+                                           << " bytes), paper " << paper.report.lut.voxels.mean << " (" << paper.bytes
+                                           << " bytes), tsm " << paper.report.tsm.voxels.mean);
+    REQUIRE(lucent_default.report.samples > 1000);
+    CHECK(lucent_default.report.lut.voxels.mean <= paper.report.lut.voxels.mean / 3.0);
+    CHECK(lucent_default.bytes <= paper.bytes);
+    // TSM counts the liquid as glass and loses it.
+    CHECK(lucent_default.report.lut.voxels.mean * 5.0 < lucent_default.report.tsm.voxels.mean);
+}

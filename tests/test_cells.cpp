@@ -422,3 +422,24 @@ TEST_CASE("a face that is a sliver in projection gets a finite crossing", "[cell
     const Voxelization vox = voxelize(ptrs, make_grid(ptrs, 16));
     require_balanced_lines(ptrs, vox);
 }
+
+TEST_CASE("a cell whose voxel holds vertices of visible triangles takes one of them as its point", "[cells]") {
+    const CellsResult r = cells_of(make_sample("torus"), 32);
+    const Solid& s = r.solids[0];
+    const Grid& g = r.cells.grid;
+    std::vector<std::vector<Vec3>> held(r.cells.cells.size());  // the vertices mapped to each cell from inside its voxel
+    for (size_t k = 0; k < s.sources.size(); ++k)
+        for (size_t v = 0; v < s.sources[k].welded.size(); ++v) {
+            const uint32_t id = r.cells.vertex_cell[0][k][v];
+            const Vec3& p = s.points[s.sources[k].welded[v]];
+            if (id != no_cell && g.voxel_of(p) == r.cells.cells[id].voxel) held[id].push_back(p);
+        }
+    size_t with = 0;
+    for (size_t id = 0; id < held.size(); ++id) {
+        if (held[id].empty()) continue;
+        ++with;
+        REQUIRE(std::find(held[id].begin(), held[id].end(), r.cells.cells[id].point) != held[id].end());
+    }
+    CAPTURE(with, held.size());
+    CHECK(with > held.size() / 10);
+}

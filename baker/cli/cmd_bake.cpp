@@ -323,6 +323,7 @@ int run_bake(const Args& args) {
         j["warnings"] = warnings;
         j["thickness"] = thickness;
         j["endpoints"] = chords_job.endpoints == Endpoints::surface ? "surface" : "center";
+        j["cell_points"] = job.cell_points == CellPoints::vertex ? "vertex" : "nearest";
         j["media_mode"] = media;
         j["bits"] = bits;
         j["codec"] = codec_arg;
@@ -385,6 +386,7 @@ const Command bake_command = {
         {"light-cone", 0, "DEG", "with --light-dir or --scene-lights: each light may move within this half-angle (0..90, default 0)"},
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},
         {"mesh", 0, "INDEX", "the mesh to bake when several have baked media"},
+        {"cell-points", 0, "MODE", "surface endpoints: vertex (default: a mesh vertex in the cell when there is one, best for per-vertex shading) or nearest (the surface point nearest the voxel centre, best for per-fragment)"},
         {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},
         {"threads", 'j', "K", "worker threads (default: all cores; the output is the same for any K)"},
         {"verbose", 'v', "", "report each stage's time on stderr (default when stderr is a terminal)"},

@@ -84,6 +84,7 @@ const Command cells_command = {
         {"vdb", 0, "OUT.vdb", "write the inside and cell grids as OpenVDB"},
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},
         {"mesh", 0, "INDEX", "the mesh to bake when several have baked media"},
+        {"cell-points", 0, "MODE", "surface endpoints: vertex (default: a mesh vertex in the cell when there is one, best for per-vertex shading) or nearest (the surface point nearest the voxel centre, best for per-fragment)"},
         {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},
         {"threads", 'j', "K", "worker threads (default: all cores; the output is the same for any K)"},
         {"verbose", 'v', "", "report each stage's time on stderr (default when stderr is a terminal)"},

@@ -187,6 +187,7 @@ int run_study(const Args& args) {
     j["lucent"] = LUCENT_VERSION_STRING;
     j["input"] = args.positional[0];
     j["light_directions"] = accuracy_job.light_directions;
+    j["cell_points"] = job.cell_points == CellPoints::vertex ? "vertex" : "nearest";
     j["metric"] = "../shared/DESIGN.md section 4: back-lit vertices, entry by ray cast, exact thickness against the triangles";
     j["rows"] = rows;
     const std::string json_text = j.dump(1) + "\n";
@@ -228,6 +229,7 @@ const Command study_command = {
         {"plot-from", 0, "STUDY.json", "only redraw the charts of an earlier study"},
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},
         {"mesh", 0, "INDEX", "the mesh to study when several have baked media"},
+        {"cell-points", 0, "MODE", "surface endpoints: vertex (default: a mesh vertex in the cell when there is one, best for per-vertex shading) or nearest (the surface point nearest the voxel centre, best for per-fragment)"},
         {"no-self-intersections", 0, "", "skip the self-intersection test of the check (unchecked input)"},
         {"threads", 'j', "K", "worker threads (default: all cores)"},
     },

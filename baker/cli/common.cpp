@@ -20,6 +20,10 @@ CellsJob cells_job_from(const Args& args) {
     job.materials = args.all("material");
     job.self_intersections = !args.has("no-self-intersections");
     if (args.has("mesh")) job.mesh = int(parse_uint("mesh", args.get("mesh"), 0, 1u << 30));
+    const std::string points = args.get("cell-points", "vertex");
+    if (points == "vertex") job.cell_points = CellPoints::vertex;
+    else if (points == "nearest") job.cell_points = CellPoints::nearest;
+    else throw Error(Status::usage, "--cell-points must be vertex or nearest, not '" + points + "'");
     return job;
 }
 

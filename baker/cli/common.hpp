@@ -19,7 +19,7 @@
 
 namespace lucent::cli {
 
-// --resolution, --material, --mesh, --no-self-intersections.
+// --resolution, --material, --mesh, --no-self-intersections, --cell-points.
 CellsJob cells_job_from(const Args& args);
 
 // X,Y,Z for option --name: three numbers, not all zero; else Error(Status::usage).

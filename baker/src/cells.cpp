@@ -7,6 +7,7 @@
 #include "lucent/baker/vec3.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <deque>
 #include <numeric>
@@ -71,7 +72,7 @@ struct Candidate {
 
 }  // namespace
 
-Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization& vox) {
+Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization& vox, CellPoints points) {
     const Grid& g = vox.grid;
     Cells out;
     out.grid = g;
@@ -348,6 +349,39 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
             });
             for (uint32_t c : result) out.vertices_mapped += c != no_cell;
         }
+    }
+
+    // A cell whose voxel holds vertices of visible triangles mapped to it
+    // takes the one nearest its point as its point. Per-vertex shading reads
+    // the table at exactly those vertices, so their own chords are then
+    // exact at the exit (or entry) end instead of off by up to half a voxel.
+    // Deterministic: the nearest by distance in voxel units rounded to 2^-24,
+    // ties to the first in (solid, source, vertex) order.
+    if (points == CellPoints::vertex) {
+        const double voxel2 = g.voxel_size * g.voxel_size;
+        std::vector<double> best(out.cells.size(), std::numeric_limits<double>::infinity());
+        std::vector<Vec3> chosen(out.cells.size());
+        for (size_t m = 0; m < solids.size(); ++m) {
+            const Solid& s = *solids[m];
+            std::vector<char> on_visible(s.points.size(), 0);
+            for (size_t t = 0; t < s.triangles.size(); ++t)
+                if (visible[m][t])
+                    for (uint32_t v : s.triangles[t]) on_visible[v] = 1;
+            for (size_t k = 0; k < s.sources.size(); ++k)
+                for (size_t v = 0; v < s.sources[k].welded.size(); ++v) {
+                    const uint32_t id = out.vertex_cell[m][k][v], w = s.sources[k].welded[v];
+                    if (id == no_cell || !on_visible[w]) continue;
+                    const Vec3& p = s.points[w];
+                    if (g.voxel_of(p) != out.cells[id].voxel) continue;  // mapped from a neighbouring voxel
+                    const double d2 = std::floor(distance_squared(p, out.cells[id].point) / voxel2 * 16777216.0 + 0.5);
+                    if (d2 < best[id]) {
+                        best[id] = d2;
+                        chosen[id] = p;
+                    }
+                }
+        }
+        for (size_t id = 0; id < out.cells.size(); ++id)
+            if (best[id] < std::numeric_limits<double>::infinity()) out.cells[id].point = chosen[id];
     }
     return out;
 }

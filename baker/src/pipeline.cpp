@@ -37,7 +37,7 @@ CellsResult cells_of_mesh(std::vector<Solid>& all, const CheckReport& report, in
     const Grid grid = make_grid(r.solid_ptrs, job.resolution);
     r.voxels = voxelize(r.solid_ptrs, grid);
     stage("cells");
-    r.cells = extract_cells(r.solid_ptrs, r.voxels);
+    r.cells = extract_cells(r.solid_ptrs, r.voxels, job.cell_points);
     return r;
 }
 

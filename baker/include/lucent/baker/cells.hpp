@@ -14,8 +14,8 @@
 //
 // Cells are numbered 0..M-1 along a 3D Hilbert curve of their voxel
 // coordinates (hilbert.hpp). Each has two representative points: the voxel
-// centre (the paper's) and a point of a visible triangle inside the voxel,
-// the one nearest the centre (lucent's default).
+// centre (the paper's) and a point of a visible triangle inside the voxel
+// (CellPoints: a mesh vertex when the voxel holds one, by default).
 //
 // Every original vertex of a visible surface component is mapped to a cell
 // that holds its own component: its voxel's cell when that holds it, else the
@@ -65,7 +65,19 @@ struct Cells {
 };
 
 // Cells of the solids voxelize() classified (the same solids, same order).
-Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization& vox);
+// Where a cell's representative surface point goes (`--cell-points`).
+enum class CellPoints {
+    // A vertex of a visible triangle inside the voxel and mapped to the cell,
+    // the one nearest the point below, when the voxel holds one; else the
+    // point below. Per-vertex shading (the paper's) reads the table at those
+    // vertices, so their chords are exact at that end: the default.
+    vertex,
+    // The centroid of the visible triangle part nearest the voxel's centre:
+    // central in the voxel, better for per-fragment blending.
+    nearest,
+};
+
+Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization& vox, CellPoints points = CellPoints::vertex);
 
 // Writes the inside grids (BoolGrid "inside_<name>", one per solid) and the
 // cell grid (Int32Grid "cells", cell IDs, background -1) as an OpenVDB file

@@ -22,6 +22,7 @@ struct CellsJob {
     std::vector<std::string> materials;  // as CheckSceneOptions::materials
     int mesh = -1;                       // -1: the only mesh with baked media
     bool self_intersections = true;      // check them (refusing the input if any)
+    CellPoints cell_points = CellPoints::vertex;
     // Called as each stage starts ("check", "grid", "cells"), for progress
     // output; may be empty.
     std::function<void(const char* stage)> on_stage;

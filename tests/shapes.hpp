@@ -4,6 +4,9 @@
 #include "lucent/baker/scene.hpp"
 
 #include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace lucent::test {
 
@@ -18,6 +21,30 @@ inline void add_box(Primitive& p, const Vec3& lo, const Vec3& hi, bool inward) {
         p.indices.push_back(b + (inward ? t[2] : t[1]));
         p.indices.push_back(b + (inward ? t[1] : t[2]));
     }
+}
+
+// A scene of one mesh ("test") holding `primitives` at the origin: one
+// translucent material ("m") for all of them, or with medium_per_primitive
+// one each ("m0", "m1", ...: separate media). translucent = false gives
+// materials without KHR_materials_volume, which nothing bakes.
+inline Scene scene_of(std::vector<Primitive> primitives, bool medium_per_primitive = false, bool translucent = true) {
+    Scene s;
+    Mesh mesh;
+    mesh.name = "test";
+    for (size_t k = 0; k < primitives.size(); ++k) {
+        if (k == 0 || medium_per_primitive) {
+            Material m;
+            m.name = medium_per_primitive ? "m" + std::to_string(k) : "m";
+            m.has_volume = translucent;
+            s.materials.push_back(m);
+        }
+        primitives[k].material = int(s.materials.size()) - 1;
+        primitives[k].source_index = int(k);
+        mesh.primitives.push_back(std::move(primitives[k]));
+    }
+    s.meshes.push_back(std::move(mesh));
+    s.instances.push_back(Instance{});
+    return s;
 }
 
 }  // namespace lucent::test

@@ -33,22 +33,31 @@ Measured measure(const CellsResult& r, bool exact, Endpoints endpoints, uint32_t
     return {measure_accuracy(r, lut, job), bytes.size()};
 }
 
-}  // namespace
-
-TEST_CASE("at the paper's resolution lucent's default has a third of the paper configuration's error in fewer bytes", "[accuracy]") {
-    // Cube-cavity at 25 (the paper's Fig. 10), by the metric of DESIGN.md section 4.
+// lucent's default (exact, surface, 8 bits) against the paper's
+// configuration (voxel counting, centre endpoints, 8 bits) on `sample` at the
+// paper's resolution n, by the metric of DESIGN.md section 4: at most a
+// third of the error in no more bytes. Returns lucent's measurement.
+Measured check_default_against_paper(const char* sample, uint32_t n) {
     CellsJob job;
-    job.resolution = 25;
-    const CellsResult r = run_to_cells(load_scene(std::string(LUCENT_SOURCE_DIR) + "/samples/cube-cavity.glb"), job);
+    job.resolution = n;
+    const CellsResult r = run_to_cells(load_scene(std::string(LUCENT_SOURCE_DIR) + "/samples/" + sample + ".glb"), job);
     const Measured lucent_default = measure(r, true, Endpoints::surface, 8);
     const Measured paper = measure(r, false, Endpoints::centre, 8);
-    INFO("mean |error| in voxels: lucent " << lucent_default.report.lut.voxels.mean << " (" << lucent_default.bytes
-                                           << " bytes), paper " << paper.report.lut.voxels.mean << " (" << paper.bytes
-                                           << " bytes), tsm " << paper.report.tsm.voxels.mean);
+    INFO(sample << " mean |error| in voxels: lucent " << lucent_default.report.lut.voxels.mean << " (" << lucent_default.bytes
+                << " bytes), paper " << paper.report.lut.voxels.mean << " (" << paper.bytes << " bytes), tsm "
+                << paper.report.tsm.voxels.mean);
     REQUIRE(lucent_default.report.samples > 1000);
     CHECK(lucent_default.report.samples == paper.report.samples);  // the same vertices and lights
     CHECK(lucent_default.report.lut.voxels.mean <= paper.report.lut.voxels.mean / 3.0);
     CHECK(lucent_default.bytes <= paper.bytes);
+    return lucent_default;
+}
+
+}  // namespace
+
+TEST_CASE("at the paper's resolution lucent's default has a third of the paper configuration's error in fewer bytes", "[accuracy]") {
+    // Cube-cavity at 25 (the paper's Fig. 10).
+    const Measured lucent_default = check_default_against_paper("cube-cavity", 25);
     // The cavity is in the light's path: TSM, which counts it, is worse.
     CHECK(lucent_default.report.lut.voxels.mean < lucent_default.report.tsm.voxels.mean);
     // The statistics are consistent.
@@ -74,19 +83,9 @@ TEST_CASE("the exact table's error shrinks as the resolution grows", "[accuracy]
 }
 
 TEST_CASE("the bottle at the paper's 56: lucent's default has at most a third of the paper configuration's error", "[accuracy]") {
-    // Two media, the thin glass: the hardest of the paper's scenes for the
-    // cells. Fewer light directions than docs/study.md's 16, the same rule.
-    CellsJob job;
-    job.resolution = 56;
-    const CellsResult r = run_to_cells(load_scene(std::string(LUCENT_SOURCE_DIR) + "/samples/bottle.glb"), job);
-    const Measured lucent_default = measure(r, true, Endpoints::surface, 8);
-    const Measured paper = measure(r, false, Endpoints::centre, 8);
-    INFO("mean |error| in voxels: lucent " << lucent_default.report.lut.voxels.mean << " (" << lucent_default.bytes
-                                           << " bytes), paper " << paper.report.lut.voxels.mean << " (" << paper.bytes
-                                           << " bytes), tsm " << paper.report.tsm.voxels.mean);
-    REQUIRE(lucent_default.report.samples > 1000);
-    CHECK(lucent_default.report.lut.voxels.mean <= paper.report.lut.voxels.mean / 3.0);
-    CHECK(lucent_default.bytes <= paper.bytes);
+    // Two media and the thin glass: the hardest of the paper's scenes for
+    // the cells. Fewer light directions than docs/study.md's 16, same rule.
+    const Measured lucent_default = check_default_against_paper("bottle", 56);
     // TSM counts the liquid as glass and loses it.
     CHECK(lucent_default.report.lut.voxels.mean * 5.0 < lucent_default.report.tsm.voxels.mean);
 }

@@ -17,6 +17,7 @@
 
 using namespace lucent;
 using lucent::test::add_box;
+using lucent::test::scene_of;
 
 namespace {
 
@@ -34,21 +35,6 @@ double surface_area(const Solid& s) {
     return a;
 }
 
-
-Scene scene_with(Primitive p) {
-    Scene s;
-    Material m;
-    m.name = "m";
-    m.has_volume = true;
-    s.materials.push_back(m);
-    p.material = 0;
-    Mesh mesh;
-    mesh.name = "test";
-    mesh.primitives.push_back(std::move(p));
-    s.meshes.push_back(std::move(mesh));
-    s.instances.push_back(Instance{});
-    return s;
-}
 
 Scene transformed(const Scene& in, double scale, const Vec3& shift, double angle) {
     Scene s = in;
@@ -161,7 +147,7 @@ TEST_CASE("an open cup has cells inside it", "[cells]") {
     add_box(p, {3, 7, 2}, {7, 10, 10}, false);
     // The boxes touch face to face: a bake refuses that as self-intersecting,
     // so classify directly.
-    const Scene scene = scene_with(p);
+    const Scene scene = scene_of({p});
     const std::vector<Solid> solids = build_solids(scene);
     const std::vector<const Solid*> ptrs = {&solids[0]};
     const Voxelization vox = voxelize(ptrs, make_grid(ptrs, 22));
@@ -181,7 +167,7 @@ TEST_CASE("a box cavity on voxel boundaries: exact counts, no cells inside", "[c
     Primitive p;
     add_box(p, {0, 0, 0}, {10, 10, 10}, false);
     add_box(p, {3, 3, 3}, {7, 7, 7}, true);
-    const Scene scene = scene_with(p);
+    const Scene scene = scene_of({p});
     // N = 12: voxel size 1, origin -1, so every face lies on voxel boundaries
     // and every centre on a half-integer.
     const CellsResult r = cells_of(scene, 12);
@@ -203,7 +189,7 @@ TEST_CASE("a wall thinner than a voxel keeps its cavity sealed", "[cells][extrem
     Primitive p;
     add_box(p, {0, 0, 0}, {10, 10, 10}, false);
     add_box(p, {0.3, 0.3, 0.3}, {9.7, 9.7, 9.7}, true);
-    const CellsResult r = cells_of(scene_with(p), 12);
+    const CellsResult r = cells_of(scene_of({p}), 12);
     // Documented outcome: no voxel centre lies in the wall, so nothing is
     // inside; the cavity is not reached from outside, so its walls have no
     // cells and no cavity vertex maps.
@@ -267,7 +253,7 @@ TEST_CASE("inputs a bake cannot take are refused with the reason", "[cells]") {
     add_box(p, {0, 0, 0}, {1, 1, 1}, false);
     p.indices.resize(p.indices.size() - 3);  // open
     try {
-        cells_of(scene_with(p), 16);
+        cells_of(scene_of({p}), 16);
         FAIL("accepted an open box");
     } catch (const Error& e) {
         CHECK(e.status() == Status::invalid_input);
@@ -328,7 +314,7 @@ TEST_CASE("grid lines through vertices and shared edges count once", "[cells][ex
     const double a = 4.5;
     p.positions = {{a, 0, 0}, {-a, 0, 0}, {0, a, 0}, {0, -a, 0}, {0, 0, a}, {0, 0, -a}};
     p.indices = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
-    const CellsResult r = cells_of(scene_with(p), 11);
+    const CellsResult r = cells_of(scene_of({p}), 11);
     REQUIRE(r.voxels.grid.voxel_size == 1.0);
     REQUIRE(r.voxels.grid.centre(5, 5, 5) == Vec3{0, 0, 0});
     CHECK(r.cells.inside_voxels[0] == 129u);

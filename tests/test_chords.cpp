@@ -27,8 +27,12 @@
 
 using namespace lucent;
 using lucent::test::add_box;
+using lucent::test::scene_of;
 
 namespace {
+
+// One medium per primitive.
+Scene scene_of_media(std::vector<Primitive> prims) { return scene_of(std::move(prims), true); }
 
 CellsResult cells_of(const Scene& scene, uint32_t n) {
     CellsJob job;
@@ -36,24 +40,6 @@ CellsResult cells_of(const Scene& scene, uint32_t n) {
     return run_to_cells(scene, job);
 }
 
-
-Scene scene_with(std::vector<Primitive> prims) {
-    Scene s;
-    Mesh mesh;
-    mesh.name = "test";
-    for (size_t k = 0; k < prims.size(); ++k) {
-        Material m;
-        m.name = "m" + std::to_string(k);
-        m.has_volume = true;
-        s.materials.push_back(m);
-        prims[k].material = int(k);
-        prims[k].source_index = int(k);
-        mesh.primitives.push_back(std::move(prims[k]));
-    }
-    s.meshes.push_back(std::move(mesh));
-    s.instances.push_back(Instance{});
-    return s;
-}
 
 // Length of [p, q] inside the closed box (open = false) or the open box.
 double box_length(const Vec3& p, const Vec3& q, const Vec3& lo, const Vec3& hi, bool open) {
@@ -184,7 +170,7 @@ TEST_CASE("exact chords: box in box with centre endpoints, through edges and ver
     Primitive p;
     add_tiled_box(p, 0, 10, false);
     add_tiled_box(p, 3, 7, true);
-    const CellsResult r = cells_of(scene_with({p}), 12);
+    const CellsResult r = cells_of(scene_of_media({p}), 12);
     REQUIRE(r.voxels.grid.voxel_size == 1.0);
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
     const auto& cells = r.cells.cells;
@@ -215,7 +201,7 @@ TEST_CASE("exact chords: chords lying in a face count as inside (surface endpoin
     Primitive p;
     add_box(p, {0, 0, 0}, {10, 10, 10}, false);
     add_box(p, {3, 3, 3}, {7, 7, 7}, true);
-    const CellsResult r = cells_of(scene_with({p}), 12);
+    const CellsResult r = cells_of(scene_of_media({p}), 12);
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
     // Points at thirds are not exact in binary: the lattice's rounding of
     // them (2^-30 of the grid) is the error left.
@@ -315,7 +301,7 @@ TEST_CASE("exact chords agree with the CGAL reference engine, degenerate chords 
     add_tiled_box(box, 0, 10, false);
     add_tiled_box(box, 3, 7, true);
     std::vector<Case> cases;
-    cases.push_back({"box-in-box", scene_with({box}), 12});
+    cases.push_back({"box-in-box", scene_of_media({box}), 12});
     cases.push_back({"cube-cavity", make_sample("cube-cavity"), 25});
     cases.push_back({"torus", make_sample("torus"), 40});
     cases.push_back({"bottle", make_sample("bottle"), 32});
@@ -528,7 +514,7 @@ TEST_CASE("two media: liquid filling the bottom of a hollow box, on its inner wa
     add_box(walls, {-1, -1, -1}, {1, 1, 1}, false);
     add_box(walls, {-0.75, -0.75, -0.75}, {0.75, 0.75, 0.75}, true);
     add_box(liquid, {-0.75, -0.75, -0.75}, {0.75, 0.0, 0.75}, false);
-    const CellsResult r = cells_of(scene_with({walls, liquid}), 16);
+    const CellsResult r = cells_of(scene_of_media({walls, liquid}), 16);
     REQUIRE(r.solids.size() == 2);
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
     // The engine is exact on its lattice (2^29 steps across the grid, whose

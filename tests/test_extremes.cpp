@@ -22,25 +22,9 @@
 
 using namespace lucent;
 using lucent::test::add_box;
+using lucent::test::scene_of;
 
 namespace {
-
-Scene scene_with(std::vector<Primitive> primitives, bool translucent = true) {
-    Scene s;
-    Material m;
-    m.name = "medium";
-    m.has_volume = translucent;
-    s.materials.push_back(m);
-    Mesh mesh;
-    mesh.name = "extreme";
-    for (Primitive& p : primitives) {
-        p.material = 0;
-        mesh.primitives.push_back(std::move(p));
-    }
-    s.meshes.push_back(std::move(mesh));
-    s.instances.push_back(Instance{});
-    return s;
-}
 
 struct Baked {
     CellsResult cells;
@@ -76,7 +60,7 @@ TEST_CASE("Walls thinner than a voxel: the exact table holds them and the paper'
     Primitive p;
     add_box(p, {0, 0, 0}, {10, 10, 10}, false);
     add_box(p, {0.3, 0.3, 0.3}, {9.7, 9.7, 9.7}, true);
-    const Scene scene = scene_with({p});
+    const Scene scene = scene_of({p});
     const Baked exact = bake(scene, 12, true);
     const Baked voxel = bake(scene, 12, false);
     REQUIRE(exact.lut.cell_count() == voxel.lut.cell_count());
@@ -137,7 +121,7 @@ TEST_CASE("M near 65535: the largest cube under the limit gets its cells and hea
     // A cube has about 6 N^2 cells: N = 105 is the last under 65535.
     Primitive p;
     add_box(p, {0, 0, 0}, {1, 1, 1}, false);
-    const Scene scene = scene_with({p});
+    const Scene scene = scene_of({p});
     CellsJob job;
     uint32_t last_ok = 0, last_m = 0;
     for (job.resolution = 100; job.resolution <= 110; ++job.resolution) {
@@ -202,7 +186,7 @@ TEST_CASE("Degenerate triangles and duplicated vertices bake the same table as t
     const uint32_t twin = uint32_t(messy.positions.size());
     messy.positions.push_back(messy.positions[0]);
     for (uint32_t i : {0u, 0u, 1u, 2u, 1u, 1u, twin, 0u, 5u}) messy.indices.push_back(i);
-    const Baked a = bake(scene_with({clean}), 16), b = bake(scene_with({messy}), 16);
+    const Baked a = bake(scene_of({clean}), 16), b = bake(scene_of({messy}), 16);
     REQUIRE(a.lut.cell_count() == b.lut.cell_count());
     for (uint32_t i = 0; i < a.lut.cell_count(); ++i) REQUIRE(a.cells.cells.cells[i].point == b.cells.cells.cells[i].point);
     CHECK(a.lut.scale(0) == b.lut.scale(0));
@@ -219,7 +203,7 @@ TEST_CASE("A component inside another of the same medium: the union counts once 
     add_box(outer, {0, 0, 0}, {6, 6, 6}, false);
     add_box(nested, {0, 0, 0}, {6, 6, 6}, false);
     add_box(nested, {2, 2, 2}, {4, 4, 4}, false);
-    const Baked a = bake(scene_with({outer}), 12), b = bake(scene_with({nested}), 12);
+    const Baked a = bake(scene_of({outer}), 12), b = bake(scene_of({nested}), 12);
     REQUIRE(a.lut.cell_count() == b.lut.cell_count());
     double worst = 0.0;
     for (uint32_t j = 0; j < a.lut.cell_count(); ++j)
@@ -229,7 +213,7 @@ TEST_CASE("A component inside another of the same medium: the union counts once 
     Primitive cavity;
     add_box(cavity, {0, 0, 0}, {6, 6, 6}, false);
     add_box(cavity, {2, 2, 2}, {4, 4, 4}, true);
-    const Baked c = bake(scene_with({cavity}), 12);
+    const Baked c = bake(scene_of({cavity}), 12);
     REQUIRE(c.lut.cell_count() == a.lut.cell_count());
     size_t through = 0;
     for (uint32_t j = 0; j < c.lut.cell_count(); ++j)
@@ -251,7 +235,7 @@ TEST_CASE("Inputs with no translucent material are refused with the reason and n
     CellsJob job;
     job.resolution = 8;
     try {
-        (void)run_to_cells(scene_with({p}, false), job);
+        (void)run_to_cells(scene_of({p}, false, false), job);
         FAIL("an opaque scene was baked");
     } catch (const Error& e) {
         CHECK(e.status() == Status::invalid_input);
@@ -283,7 +267,7 @@ TEST_CASE("The smallest bake: a tetrahedron at the lowest resolution gives a val
     Primitive p;
     p.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
     p.indices = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
-    const Baked b = bake(scene_with({p}), 4, true, Endpoints::surface, 8);
+    const Baked b = bake(scene_of({p}), 4, true, Endpoints::surface, 8);
     const uint32_t m = b.lut.cell_count();
     CAPTURE(m);
     REQUIRE(m >= 4u);

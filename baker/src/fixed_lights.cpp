@@ -35,10 +35,13 @@ std::vector<Vec3> fixed_light_samples(const FixedLights& lights, const Grid& gri
     if (lights.directions.size() > lut_max_light_directions)
         throw Error(Status::usage, "at most " + std::to_string(lut_max_light_directions) + " light directions");
     if (!(lights.cone_degrees >= 0.0 && lights.cone_degrees <= 90.0)) throw Error(Status::usage, "the light cone is 0 to 90 degrees");
-    // Directions about half a voxel apart as seen across the grid: a ray's
-    // entry then moves by about half a voxel between neighbouring samples.
+    // Directions about a voxel apart as seen across the grid: a ray's entry
+    // then moves by about a voxel between neighbouring samples, which the
+    // entry cell's neighbours (entry_radius 1) cover. Half a voxel apart
+    // takes 4x the directions for a mean error 0.2% closer to the full
+    // table's between samples (bottle at 24, 8-degree cone).
     const double n = std::max({grid.dims[0], grid.dims[1], grid.dims[2]});
-    const double step = 0.5 / n, theta = lights.cone_degrees * pi / 180.0;
+    const double step = 1.0 / n, theta = lights.cone_degrees * pi / 180.0;
     // A cap of half-angle theta has the area 2 pi (1 - cos theta); one sample per step^2.
     const double cap = 2.0 * pi * (1.0 - std::cos(theta));
     const size_t per = std::min(max_samples_per_direction, std::max<size_t>(1, size_t(std::ceil(cap / (step * step)))));

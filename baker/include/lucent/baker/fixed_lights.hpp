@@ -13,8 +13,8 @@
 // material) for the pairs other lights would need.
 //
 // The pairs kept, per sampled direction L (each given direction, plus, with
-// a cone, directions spread over the cap of that half-angle, about half a
-// voxel apart as seen across the grid):
+// a cone, directions spread over the cap of that half-angle, about a voxel
+// apart as seen across the grid):
 //   - exit points: every cell's representative point and every vertex that
 //     has a cell (what per-vertex shading reads);
 //   - entry: the first hit of the ray from far along L towards the point

@@ -429,3 +429,24 @@ TEST_CASE("a cell whose voxel holds vertices of visible triangles takes one of t
     CAPTURE(with, held.size());
     CHECK(with > held.size() / 10);
 }
+
+TEST_CASE("faces on voxel boundaries get their cells at every resolution", "[cells][extremes]") {
+    // Cube-cavity's faces at +-0.5 lie on voxel boundaries at many N. A
+    // voxel's upper bound computed as lo + size rounded an ulp away from the
+    // next voxel's lower bound, and the three upper faces then had no cells
+    // (N = 31, 96 and 107 among these).
+    const Scene scene = make_sample("cube-cavity");
+    for (uint32_t n : {20u, 24u, 25u, 29u, 31u, 33u, 40u, 96u, 107u}) {
+        const CellsResult r = cells_of(scene, n);
+        std::array<size_t, 6> on_face{};  // -x, +x, -y, +y, -z, +z
+        for (const Cell& c : r.cells.cells)
+            for (size_t a = 0; a < 3; ++a) {
+                if (std::fabs(c.point[a] + 0.5) < 1e-12) ++on_face[2 * a];
+                if (std::fabs(c.point[a] - 0.5) < 1e-12) ++on_face[2 * a + 1];
+            }
+        const size_t most = *std::max_element(on_face.begin(), on_face.end());
+        CAPTURE(n, on_face[0], on_face[1], on_face[2], on_face[3], on_face[4], on_face[5]);
+        for (size_t f : on_face) CHECK(f * 10 >= most * 8);  // edges count for one face or the other
+        CHECK(most >= size_t(n - 4) * size_t(n - 4) / 2);
+    }
+}

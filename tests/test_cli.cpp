@@ -407,6 +407,16 @@ TEST_CASE("lucent study writes one CSV row and one JSON row per configuration", 
     CHECK(run_cli("study --plot-from '" + dir + "/study.csv' --out '" + redrawn + "'").exit_code == 3);
     CHECK(run_cli("study --plot-from '" + dir + "/absent.json' --out '" + redrawn + "'").exit_code == 2);
     CHECK(run_cli("study --out '" + redrawn + "'").exit_code == 1);
+    // A resolution past the format's 65535 cells is skipped, not the study.
+    const std::string skip = dir + "-skip";
+    const Run over = run_cli("study '" + samples + "cube-cavity.glb' --out '" + skip +
+                             "' --resolutions 8,112 --bits 8 --endpoints center --thickness voxel --lights 2");
+    REQUIRE(over.exit_code == 0);
+    CHECK(over.err.find("resolution 112 skipped") != std::string::npos);
+    const nlohmann::json sj = nlohmann::json::parse(slurp(skip + "/study.json"));
+    CHECK(sj["rows"].size() == 1);
+    REQUIRE(sj["skipped"].size() == 1);
+    CHECK(sj["skipped"][0]["resolution"] == 112);
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --bits 12").exit_code == 1);
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --thickness fuzzy").exit_code == 1);
 }

@@ -112,7 +112,7 @@ int run_study(const Args& args) {
     }
     if (args.positional.empty()) throw Error(Status::usage, "study needs an input file (or --plot-from study.json)");
     std::vector<uint32_t> resolutions;
-    for (const std::string& r : split_list("resolutions", args.get("resolutions", "16,24,32,48,64"), {}))
+    for (const std::string& r : split_list("resolutions", args.get("resolutions", "16,24,32,48,64,96,128"), {}))
         resolutions.push_back(parse_uint("resolutions", r, 4, max_resolution));
     const auto bits_list = split_list("bits", args.get("bits", "8,16"), {"8", "16"});
     const auto endpoints_list = split_list("endpoints", args.get("endpoints", "surface,center"), {"surface", "center"});
@@ -124,7 +124,7 @@ int run_study(const Args& args) {
 
     const Scene scene = load_scene(args.positional[0]);
     CellsJob job = cells_job_from(args);
-    nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+    nlohmann::ordered_json rows = nlohmann::ordered_json::array(), skipped = nlohmann::ordered_json::array();
     std::string csv =
         "resolution,cells,thickness,endpoints,bits,paper_config,bake_seconds,peak_rss_mib,lut_bytes,bits_per_value,"
         "lut_mean_voxels,lut_p95_voxels,lut_max_voxels,lut_mean_diagonal,lut_max_diagonal,lut_mean_transmittance,"
@@ -138,7 +138,18 @@ int run_study(const Args& args) {
         std::vector<std::string> names;
         for (const Solid& s : r.solids) names.push_back(s.name);
         accuracy_job.sigma = media_sigma(scene, r);
-        (void)lut_cells(r.cells, Endpoints::surface);  // the format's limits
+        // Past the format's limits (more than 65535 cells) or the chord
+        // table's memory cap, this resolution is skipped, not the study.
+        try {
+            (void)lut_cells(r.cells, Endpoints::surface);
+            const uint64_t table_bytes = packed_count(r.cells.cells.size()) * 4 * std::max<size_t>(1, r.solids.size());
+            if (table_bytes > (uint64_t(8) << 30))
+                throw Error(Status::unsupported, "its float table would take " + std::to_string(table_bytes >> 20) + " MiB (limit 8 GiB)");
+        } catch (const Error& e) {
+            std::fprintf(stderr, "lucent: warning: resolution %u skipped: %s\n", n, e.what());
+            skipped.push_back({{"resolution", n}, {"cells", r.cells.cells.size()}, {"reason", e.what()}});
+            continue;
+        }
         for (const std::string& thickness : thickness_list)
             for (const std::string& ep_name : endpoints_list) {
                 ChordsJob cj;
@@ -190,6 +201,7 @@ int run_study(const Args& args) {
     j["cell_points"] = job.cell_points == CellPoints::vertex ? "vertex" : "nearest";
     j["metric"] = "../shared/DESIGN.md section 4: back-lit vertices, entry by ray cast, exact thickness against the triangles";
     j["rows"] = rows;
+    j["skipped"] = skipped;
     const std::string json_text = j.dump(1) + "\n";
     write_file_bytes(dir + "/study.json", std::vector<uint8_t>(json_text.begin(), json_text.end()));
     write_file_bytes(dir + "/study.csv", std::vector<uint8_t>(csv.begin(), csv.end()));
@@ -221,7 +233,7 @@ const Command study_command = {
     "earlier study.json without baking.",
     {
         {"out", 'o', "DIR", "output folder (default: study)"},
-        {"resolutions", 0, "LIST", "voxels along the longest axis (default 16,24,32,48,64)"},
+        {"resolutions", 0, "LIST", "voxels along the longest axis (default 16,24,32,48,64,96,128; the largest take longest, and those past 65535 cells or an 8 GiB float table are skipped with a warning)"},
         {"bits", 0, "LIST", "code bits (default 8,16)"},
         {"endpoints", 0, "LIST", "surface and/or center (default both)"},
         {"thickness", 0, "LIST", "exact and/or voxel (default both)"},

@@ -237,7 +237,13 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                     for (uint32_t i = v0[0]; i <= v1[0]; ++i) {
                         Box3 box;
                         box.lo = {g.origin[0] + i * g.voxel_size, g.origin[1] + j * g.voxel_size, g.origin[2] + k * g.voxel_size};
-                        box.hi = {box.lo[0] + g.voxel_size, box.lo[1] + g.voxel_size, box.lo[2] + g.voxel_size};
+                        // The upper bounds as the next voxel's lower ones, by the
+                        // same expression: lo + voxel_size can round an ulp away
+                        // from it, and a face on the shared boundary then fell
+                        // outside both voxels (whole faces of a cube had no cells
+                        // at N = 31 and 107).
+                        box.hi = {g.origin[0] + (i + 1) * g.voxel_size, g.origin[1] + (j + 1) * g.voxel_size,
+                                  g.origin[2] + (k + 1) * g.voxel_size};
                         // Voxels are half-open, [lo, hi): a triangle that meets a
                         // voxel only on its upper faces (it lies wholly at or
                         // above hi on some axis) belongs to the voxel above.

@@ -73,7 +73,8 @@ LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights,
     out.pairs = packed_count(m) - m;
 
     // cell_of() as the runtime answers it: a table with these cells and an
-    // empty channel.
+    // empty channel (PRANS stores its zeros in a few bytes; decoded, it is
+    // one byte per pair, less than the float table the bake had before).
     LutContent lookup_content;
     lookup_content.bits = 8;
     lookup_content.endpoints = content.endpoints;
@@ -81,7 +82,7 @@ LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights,
     lookup_content.cells = content.cells;
     lookup_content.channels.resize(1);
     lookup_content.channels[0].codes8.assign(size_t(packed_count(m)), 0);
-    const std::vector<uint8_t> lookup_bytes = encode_lut(lookup_content, LutCodec::raw);
+    const std::vector<uint8_t> lookup_bytes = encode_lut(lookup_content, LutCodec::prans);
     lookup_content = {};
     Lut lookup;
     if (lut_load(lookup_bytes.data(), lookup_bytes.size(), lookup) != LutResult::ok)
@@ -118,8 +119,11 @@ LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights,
 
     const Grid& g = r.cells.grid;
     const int radius = int(lights.entry_radius);
-    std::vector<std::atomic<uint8_t>> keep(size_t(packed_count(m)));
+    // One bit per pair, set from any thread.
+    const uint64_t pairs = packed_count(m);
+    std::vector<std::atomic<uint64_t>> keep(size_t((pairs + 63) / 64));
     for (auto& k : keep) k.store(0, std::memory_order_relaxed);
+    auto kept = [&](uint64_t k) { return (keep[size_t(k / 64)].load(std::memory_order_relaxed) >> (k % 64)) & 1u; };
     tbb::parallel_for(size_t(0), samples.size(), [&](size_t d) {
         const Vec3& L = samples[d];
         for (const Exit& x : exits) {
@@ -138,19 +142,20 @@ LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights,
                         if (a < 0 || b < 0 || c < 0 || a >= g.dims[0] || b >= g.dims[1] || c >= g.dims[2]) continue;
                         const auto it = r.cells.cell_of_voxel.find(g.index(uint32_t(a), uint32_t(b), uint32_t(c)));
                         if (it == r.cells.cell_of_voxel.end()) continue;
-                        keep[size_t(packed_index(it->second, x.cell))].store(1, std::memory_order_relaxed);
+                        const uint64_t k = packed_index(it->second, x.cell);
+                        keep[size_t(k / 64)].fetch_or(uint64_t(1) << (k % 64), std::memory_order_relaxed);
                     }
         }
     });
 
     for (LutChannel& ch : content.channels)
-        for (size_t k = 0; k < keep.size(); ++k) {
-            if (keep[k].load(std::memory_order_relaxed)) continue;
+        for (size_t k = 0; k < size_t(pairs); ++k) {
+            if (kept(k)) continue;
             if (content.bits == 8) ch.codes8[k] = 0;
             else ch.codes16[k] = 0;
         }
     for (uint32_t j = 0; j < m; ++j)
-        for (uint32_t i = 0; i < j; ++i) out.pairs_kept += keep[size_t(packed_index(i, j))].load(std::memory_order_relaxed);
+        for (uint32_t i = 0; i < j; ++i) out.pairs_kept += kept(packed_index(i, j));
     content.lights.directions.clear();
     for (const Vec3& d : lights.directions) {
         const Vec3 a = normalized(d);

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -509,6 +510,26 @@ TEST_CASE("lucent bake --scene-lights takes the input's KHR_lights_punctual dire
     CHECK(ja["reduced_for_lights"]["light_directions"] == 1);
     CHECK(ja["reduced_for_lights"]["pairs_kept"] == jb["reduced_for_lights"]["pairs_kept"]);
     CHECK(ja["reduced_for_lights"]["file_bytes"] == jb["reduced_for_lights"]["file_bytes"]);
+    // The mesh's node turned 45 degrees about +Z and stretched 2x along its
+    // y: the light (+X in the world) is A^-1 (1, 0, 0) in the mesh's space,
+    // S^-1 R^-1 (1, 0, 0) = (0.7071, -0.3536, 0), normalized (2, -1, 0) / sqrt 5.
+    g["nodes"][0]["rotation"] = {0.0, 0.0, 0.38268343236508984, 0.92387953251128674};
+    g["nodes"][0]["scale"] = {1.0, 2.0, 1.0};
+    const std::string turned = work + "-turned.gltf";
+    {
+        std::FILE* f = std::fopen(turned.c_str(), "wb");
+        const std::string text = g.dump();
+        std::fwrite(text.data(), 1, text.size(), f);
+        std::fclose(f);
+    }
+    REQUIRE(run_cli("bake '" + turned + "' -o '" + work + "-t.tlut' --resolution 16 --scene-lights").exit_code == 0);
+    const Run info = run_cli("inspect '" + work + "-t.tlut' --json");
+    REQUIRE(info.exit_code == 0);
+    const nlohmann::json ij = nlohmann::json::parse(info.out);
+    const auto& d = ij["reduced_for_lights"]["directions"][0];
+    CHECK(d[0].get<double>() == Approx(2.0 / std::sqrt(5.0)).margin(1e-12));
+    CHECK(d[1].get<double>() == Approx(-1.0 / std::sqrt(5.0)).margin(1e-12));
+    CHECK(d[2].get<double>() == Approx(0.0).margin(1e-12));
     // No light in the input: a usage error, not a silent full table.
     CHECK(run_cli("bake '" + unlit + "' -o '" + work + "-c.tlut' --resolution 16 --scene-lights").exit_code == 1);
 }

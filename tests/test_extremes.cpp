@@ -258,7 +258,8 @@ TEST_CASE("Attenuation from 0 to sigma d = 1e4 on a baked table: transmittance i
                 REQUIRE(t >= 0.0f);
                 REQUIRE(t <= 1.0f);
                 if (sigma == 0.0f || d == 0.0f) REQUIRE(t == 1.0f);
-                if (sigma_d == 1e4f && d >= 0.01f * dmax) REQUIRE(t == 0.0f);  // sigma d >= 100: below binary32
+                // Past sigma d = 104, exp(-sigma d) is below binary32's smallest subnormal.
+                if (sigma * d > 104.0f) REQUIRE(t == 0.0f);
             }
     }
 }

@@ -13,6 +13,7 @@
 #include "lucent/lut.hpp"
 
 #include <cmath>
+#include <cstring>
 
 using namespace lucent;
 
@@ -98,12 +99,21 @@ TEST_CASE("A table reduced to one fixed light answers that light exactly as the 
     const AccuracyReport e = metric(t.cells, full, {side}), f = metric(t.cells, reduced, {side});
     CHECK(f.lut.voxels.mean > 3.0 * e.lut.voxels.mean);
 
-    // Every kept code is the full table's; every other code is 0.
+    // Every code that survived is the full table's, and no more codes than
+    // the kept pairs are non-zero (the rest were zeroed).
     bool kept_same = true;
+    uint64_t non_zero = 0, zeroed = 0;
     for (uint32_t j = 0; j < full.cell_count(); ++j)
-        for (uint32_t i = 0; i <= j; ++i)
-            if (reduced.code(i, j, 0) != 0 && reduced.code(i, j, 0) != full.code(i, j, 0)) kept_same = false;
+        for (uint32_t i = 0; i < j; ++i) {
+            const uint32_t r = reduced.code(i, j, 0), f = full.code(i, j, 0);
+            non_zero += r != 0;
+            zeroed += r == 0 && f != 0;
+            if (r != 0 && r != f) kept_same = false;
+        }
     CHECK(kept_same);
+    CHECK(non_zero <= red.pairs_kept);
+    CHECK(non_zero > red.pairs_kept / 2);  // most kept chords cross material
+    CHECK(zeroed > 10 * non_zero);
 
     // The LIGHTS section round-trips; a table without one reads as full.
     const LutLights read = read_lut_lights(reduced_bytes.data(), reduced_bytes.size());
@@ -153,10 +163,32 @@ TEST_CASE("Fixed lights: bad directions and cones are refused, and a broken LIGH
     wide.directions = {{0, 0, 1}};
     wide.cone_degrees = 120.0;
     CHECK_THROWS_AS(reduce_to_lights(t.cells, wide, t.full), Error);
-    // A LIGHTS section whose direction is not of unit length.
+    // The writer refuses a direction that is not of unit length.
     LutContent c = t.full;
     c.lights.directions = {{0.0, 0.0, 2.0}};
-    const std::vector<uint8_t> bytes = encode_lut(c);
+    CHECK_THROWS_AS(encode_lut(c), Error);
+    // A file whose LIGHTS section says so anyway (patched, checksums redone):
+    // still a valid table, since the section is optional, but INVALID_LIGHTS
+    // for a reader that reads it.
+    c.lights.directions = {{0.0, 0.0, 1.0}};
+    std::vector<uint8_t> bytes = encode_lut(c);
+    REQUIRE(!read_lut_lights(bytes.data(), bytes.size()).directions.empty());
+    const uint32_t sections = lut_detail::load_u32(bytes.data() + 36);
+    bool patched = false;
+    for (uint32_t s = 0; s < sections; ++s) {
+        uint8_t* e = bytes.data() + lut_header_bytes + size_t(s) * lut_section_entry_bytes;
+        if (lut_detail::load_u32(e) != lut_section_lights) continue;
+        const size_t offset = size_t(lut_detail::load_u64(e + 8)), length = size_t(lut_detail::load_u64(e + 16));
+        const double two = 2.0;
+        std::memcpy(bytes.data() + offset + 16 + 16, &two, 8);  // z of the first direction (little-endian host)
+        const uint32_t crc = lut_detail::crc32c_update(0, bytes.data() + offset, length);
+        for (int k = 0; k < 4; ++k) e[24 + k] = uint8_t(crc >> (8 * k));
+        patched = true;
+    }
+    REQUIRE(patched);
+    uint32_t header = lut_detail::crc32c_update(0, bytes.data(), 92);
+    header = lut_detail::crc32c_update(header, bytes.data() + lut_header_bytes, size_t(sections) * lut_section_entry_bytes);
+    for (int k = 0; k < 4; ++k) bytes[92 + size_t(k)] = uint8_t(header >> (8 * k));
     Lut lut;
     CHECK(lut_load(bytes.data(), bytes.size(), lut) == LutResult::ok);  // an optional section: readers may skip it
     CHECK_THROWS_AS(read_lut_lights(bytes.data(), bytes.size()), Error);

@@ -242,10 +242,17 @@ int run_bake(const Args& args) {
                 for (const Vec3& w : scene.directional_lights) {
                     const Vec3 d{inv[0] * w[0] + inv[4] * w[1] + inv[8] * w[2], inv[1] * w[0] + inv[5] * w[1] + inv[9] * w[2],
                                  inv[2] * w[0] + inv[6] * w[1] + inv[10] * w[2]};
-                    if (d[0] != 0.0 || d[1] != 0.0 || d[2] != 0.0) mesh_lights.directions.push_back(d);
+                    if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0))
+                        throw Error(Status::invalid_input, "--scene-lights: the transform of node " + std::to_string(inst.node) +
+                                                               " is singular, so its lights have no direction in the mesh's space");
+                    mesh_lights.directions.push_back(d);
                 }
             }
+            if (mesh_lights.directions.size() == lights.directions.size())
+                throw Error(Status::usage, "--scene-lights: mesh " + std::to_string(r.mesh) + " has no instance in the scene");
         }
+        if (!mesh_lights.directions.empty() && codec_arg == "raw")
+            std::fprintf(stderr, "lucent: warning: a reduced table only shrinks with the prans codec; --codec raw keeps every byte\n");
         if (!mesh_lights.directions.empty()) {
             timer.stage("reduce");
             const uint64_t full_bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near).size();

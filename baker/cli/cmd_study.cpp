@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 #include <string>
@@ -48,6 +49,8 @@ nlohmann::ordered_json stats_json(const ErrorStats& s) { return {{"mean", s.mean
 // resolution; the paper's configuration ringed; translucent shadow maps'
 // error, which has no table, as a reference line (median over the rows).
 void write_study_plots(const nlohmann::ordered_json& study, const std::string& dir) {
+    // JSON writes NaN as null: such a point is skipped, not an error.
+    auto number = [](const nlohmann::ordered_json& v) { return v.is_number() ? v.get<double>() : std::nan(""); };
     struct Mode {
         const char* thickness;
         const char* endpoints;
@@ -79,10 +82,11 @@ void write_study_plots(const nlohmann::ordered_json& study, const std::string& d
                 s.dashed = bits == 16;
                 for (const auto& row : rows) {
                     if (row.at("thickness") != mode.thickness || row.at("endpoints") != mode.endpoints || row.at("bits") != bits) continue;
-                    const ChartPoint p{bytes ? row.at("lut_bytes").get<double>() : row.at("bake_seconds").get<double>(),
-                                       row.at("lut").at("diagonal").at("mean").get<double>()};
+                    const ChartPoint p{number(bytes ? row.at("lut_bytes") : row.at("bake_seconds")),
+                                       number(row.at("lut").at("diagonal").at("mean"))};
                     s.points.push_back(p);
-                    tsm.push_back(row.at("tsm").at("diagonal").at("mean").get<double>());
+                    const double t = number(row.at("tsm").at("diagonal").at("mean"));
+                    if (std::isfinite(t)) tsm.push_back(t);
                     if (paper) chart.marks.push_back({"N=" + std::to_string(row.at("resolution").get<uint32_t>()), p});
                 }
                 if (!s.points.empty()) chart.series.push_back(std::move(s));

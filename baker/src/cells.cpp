@@ -63,6 +63,17 @@ Vec3 polygon_point(const std::vector<Vec3>& poly, const Box3& box) {
     return out;
 }
 
+// |p - q|^2 in voxel units, divided before squaring so that tiny or huge
+// voxels neither underflow nor overflow.
+double voxel_distance_squared(const Vec3& p, const Vec3& q, double voxel_size) {
+    double sum = 0.0;
+    for (size_t a = 0; a < 3; ++a) {
+        const double d = (p[a] - q[a]) / voxel_size;
+        sum += d * d;
+    }
+    return sum;
+}
+
 struct Candidate {
     Vec3 point{};
     double d2 = 0.0;
@@ -270,8 +281,7 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                         // and position, and the (solid, triangle) order picks
                         // the same one; unrounded, the last bits of a scaled
                         // mesh's coordinates picked among them.
-                        const double d2 =
-                            std::floor(distance_squared(p, centre) / (g.voxel_size * g.voxel_size) * 16777216.0 + 0.5);
+                        const double d2 = std::floor(voxel_distance_squared(p, centre, g.voxel_size) * 16777216.0 + 0.5);
                         const size_t id = g.index(i, j, k);
                         offer(local, id, p, d2, uint32_t(m), uint32_t(t), {component});
                     }
@@ -364,7 +374,6 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
     // Deterministic: the nearest by distance in voxel units rounded to 2^-24,
     // ties to the first in (solid, source, vertex) order.
     if (points == CellPoints::vertex) {
-        const double voxel2 = g.voxel_size * g.voxel_size;
         std::vector<double> best(out.cells.size(), std::numeric_limits<double>::infinity());
         std::vector<Vec3> chosen(out.cells.size());
         for (size_t m = 0; m < solids.size(); ++m) {
@@ -378,8 +387,12 @@ Cells extract_cells(const std::vector<const Solid*>& solids, const Voxelization&
                     const uint32_t id = out.vertex_cell[m][k][v], w = s.sources[k].welded[v];
                     if (id == no_cell || !on_visible[w]) continue;
                     const Vec3& p = s.points[w];
+                    // Only vertices in the cell's own voxel (by voxel_of, as the
+                    // vertex map found them); a vertex that rounding puts an ulp
+                    // past the voxel's bound moves by at most 1/65536 voxel when
+                    // the format stores the point.
                     if (g.voxel_of(p) != out.cells[id].voxel) continue;  // mapped from a neighbouring voxel
-                    const double d2 = std::floor(distance_squared(p, out.cells[id].point) / voxel2 * 16777216.0 + 0.5);
+                    const double d2 = std::floor(voxel_distance_squared(p, out.cells[id].point, g.voxel_size) * 16777216.0 + 0.5);
                     if (d2 < best[id]) {
                         best[id] = d2;
                         chosen[id] = p;

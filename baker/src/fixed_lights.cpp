@@ -45,6 +45,11 @@ std::vector<Vec3> fixed_light_samples(const FixedLights& lights, const Grid& gri
     // A cap of half-angle theta has the area 2 pi (1 - cos theta); one sample per step^2.
     const double cap = 2.0 * pi * (1.0 - std::cos(theta));
     const size_t per = std::min(max_samples_per_direction, std::max<size_t>(1, size_t(std::ceil(cap / (step * step)))));
+    constexpr size_t max_samples = size_t(1) << 20;
+    if (lights.directions.size() * per > max_samples)
+        throw Error(Status::usage, std::to_string(lights.directions.size()) + " lights with this cone need " +
+                                       std::to_string(lights.directions.size() * per) + " directions, more than " +
+                                       std::to_string(max_samples) + ": fewer lights or a narrower cone");
     std::vector<Vec3> out;
     for (const Vec3& d : lights.directions) {
         if (!(length(d) > 0.0) || !std::isfinite(length(d))) throw Error(Status::usage, "a light direction must be finite and not zero");

@@ -386,6 +386,9 @@ std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t 
     if (lut.lights.directions.size() > lut_max_light_directions)
         throw Error(Status::usage, "at most " + std::to_string(lut_max_light_directions) + " light directions");
     if (!(lut.lights.cone_degrees >= 0.0 && lut.lights.cone_degrees <= 90.0)) throw Error(Status::usage, "the light cone is 0 to 90 degrees");
+    for (const auto& d : lut.lights.directions)
+        if (!(std::fabs(std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - 1.0) <= 1e-6))
+            throw Error(Status::usage, "light directions must be of unit length (format/SPEC.md 5.5)");
     const bool lights = !lut.lights.directions.empty();
     const uint32_t sections = 1 + uint32_t(lut.channels.size()) + (lights ? 1 : 0);
 
@@ -498,10 +501,13 @@ LutLights read_lut_lights(const uint8_t* data, size_t size) {
     LutLights lights;
     if (size < lut_header_bytes) return lights;
     const uint32_t sections = load_u32(data + 36);
+    bool seen = false;
     for (uint32_t s = 0; s < sections; ++s) {
         const uint64_t e = lut_header_bytes + uint64_t(s) * lut_section_entry_bytes;
         if (e + lut_section_entry_bytes > size || load_u32(data + e) != lut_section_lights) continue;
         const uint64_t offset = load_u64(data + e + 8), length = load_u64(data + e + 16);
+        if (seen) throw Error(Status::invalid_input, "INVALID_LIGHTS: more than one LIGHTS section");
+        seen = true;
         if (offset > size || length > size - offset || length < 16)
             throw Error(Status::invalid_input, "INVALID_LIGHTS: the LIGHTS section is shorter than its 16-byte header");
         const uint8_t* p = data + offset;
@@ -518,7 +524,6 @@ LutLights read_lut_lights(const uint8_t* data, size_t size) {
             if (!(std::fabs(n - 1.0) <= 1e-6)) throw Error(Status::invalid_input, "INVALID_LIGHTS: a direction is not of unit length");
             lights.directions.push_back(v);
         }
-        break;
     }
     return lights;
 }

@@ -107,6 +107,10 @@ Frame chart_frame(const Chart& chart) {
         ylo = std::min(ylo, y);
         yhi = std::max(yhi, y);
     }
+    // A range too wide for binary64 (values near 1e308 on a linear axis) is
+    // drawn as an empty one rather than producing infinite pixel positions.
+    if (!std::isfinite(xhi - xlo)) xlo = 1.0, xhi = 0.0;
+    if (!std::isfinite(yhi - ylo)) ylo = 1.0, yhi = 0.0;
     pad_range(xlo, xhi, f.log_x);
     pad_range(ylo, yhi, f.log_y);
     f.x0 = xlo;
@@ -133,6 +137,7 @@ struct Canvas {
     }
 
     void fill(double x0, double y0, double x1, double y1, const Rgb& c) {
+        if (!std::isfinite(x0) || !std::isfinite(y0) || !std::isfinite(x1) || !std::isfinite(y1)) return;
         for (int y = int(std::floor(y0)); y < int(std::ceil(y1)); ++y)
             for (int x = int(std::floor(x0)); x < int(std::ceil(x1)); ++x) blend(x, y, c, 1.0);
     }
@@ -140,6 +145,7 @@ struct Canvas {
     // A segment of the given width, coverage from the pixel centre's distance
     // to it (a one-pixel ramp), restricted to [cx0, cx1] x [cy0, cy1].
     void segment(double ax, double ay, double bx, double by, double width, const Rgb& c, const Rect2& box) {
+        if (!std::isfinite(ax) || !std::isfinite(ay) || !std::isfinite(bx) || !std::isfinite(by)) return;
         const double r = width * 0.5 + 0.5;
         const int x0 = int(std::floor(std::max(std::min(ax, bx) - r, box.x0)));
         const int x1 = int(std::ceil(std::min(std::max(ax, bx) + r, box.x1)));

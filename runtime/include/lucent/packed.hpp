@@ -42,8 +42,8 @@ constexpr uint64_t packed_index(uint32_t i, uint32_t j) {
 // OpenGL ES 3.0 and WebGL 2 guarantee for a texture side).
 //
 // At M = 65535 one group is 2048 x 2048 x 512 texels. OpenGL 4.5 guarantees
-// 2048 array layers (two groups, eight channels); ES 3.0 only 256, so large
-// tables need a desktop GL or a device that offers more.
+// 2048 array layers (four groups, sixteen channels); ES 3.0 only 256, so
+// large tables need a desktop GL or a device that offers more.
 struct PackedTextureLayout {
     uint32_t width = 1;             // texels per side
     uint32_t layers_per_group = 1;  // layers holding one group of four channels

@@ -5,9 +5,10 @@
 // runtime only ever reads the pairs (entry, exit) that those lights produce:
 // the cell where a light's ray enters and the cell of the shaded point it
 // reaches. reduce_to_lights() keeps those pairs and sets every other code to
-// 0, which the PRANS codec stores almost for free; the file shrinks, the
-// format and the runtime path stay as they are, and the values that the
-// lights use are unchanged, code for code. The table then records its lights
+// 0, which the PRANS codec stores almost for free (RAW keeps every byte);
+// the file shrinks, the format and the runtime path stay as they are, and
+// the values that the lights use are unchanged, code for code (within E
+// codes, as every code, with --near-lossless E). The table then records its lights
 // in an optional LIGHTS section (format/SPEC.md section 5.5) so that tools
 // can say it is reduced; a reader that skips the section reads zeros (no
 // material) for the pairs other lights would need.

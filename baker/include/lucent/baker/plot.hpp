@@ -6,8 +6,9 @@
 // lines, labelled horizontal reference lines (a baseline such as translucent
 // shadow maps), ringed highlighted points (the paper's configuration),
 // decade ticks with labels, and a legend. Text is a built-in 5x7 bitmap font
-// (printable ASCII). The output depends only on the chart: the same chart
-// gives the same pixels on every machine.
+// (printable ASCII). The output depends only on the chart (and the C
+// library's log10, pow, sin and cos, which may differ by an ulp between
+// platforms).
 #pragma once
 
 #include "lucent/baker/render.hpp"  // Image

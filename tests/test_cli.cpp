@@ -467,6 +467,15 @@ TEST_CASE("lucent bake --light-dir writes a reduced table that renders that ligh
     const lucent::Image fa = lucent::render(*a, view, lucent::RenderMethod::lut, lucent::RenderBackend::cpu);
     const lucent::Image fb = lucent::render(*b, view, lucent::RenderMethod::lut, lucent::RenderBackend::cpu);
     CHECK(lucent::image_rmse(fa, fb) < 1e-3);
+    // The reference shaders read it the same way (GL, Mesa's llvmpipe here).
+    const lucent::Image ga = lucent::render(*a, view, lucent::RenderMethod::lut, lucent::RenderBackend::gl);
+    const lucent::Image gb = lucent::render(*b, view, lucent::RenderMethod::lut, lucent::RenderBackend::gl);
+    CHECK(lucent::image_rmse(ga, gb) < 1e-3);
+    // Per fragment the shader blends neighbouring cells, some of whose pairs
+    // the reduction did not keep: close, not equal.
+    const lucent::Image pa = lucent::render(*a, view, lucent::RenderMethod::lut_fragment, lucent::RenderBackend::gl);
+    const lucent::Image pb = lucent::render(*b, view, lucent::RenderMethod::lut_fragment, lucent::RenderBackend::gl);
+    CHECK(lucent::image_rmse(pa, pb) < 0.01);  // 0.0013 measured
     view.light_dir = {1.0, 0.0, 0.2};
     const lucent::Image sa = lucent::render(*a, view, lucent::RenderMethod::lut, lucent::RenderBackend::cpu);
     const lucent::Image sb = lucent::render(*b, view, lucent::RenderMethod::lut, lucent::RenderBackend::cpu);

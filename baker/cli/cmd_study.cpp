@@ -134,6 +134,22 @@ int run_study(const Args& args) {
         "lut_mean_voxels,lut_p95_voxels,lut_max_voxels,lut_mean_diagonal,lut_max_diagonal,lut_mean_transmittance,"
         "lut_max_transmittance,tsm_mean_voxels,tsm_p95_voxels,tsm_max_voxels,tsm_mean_diagonal,tsm_mean_transmittance,"
         "tsm_max_transmittance,samples\n";
+    // Written after every configuration (and the charts after every
+    // resolution), so that a study stopped part-way keeps what it measured.
+    auto save = [&](bool charts = true) {
+        nlohmann::ordered_json j;
+        j["lucent"] = LUCENT_VERSION_STRING;
+        j["input"] = args.positional[0];
+        j["light_directions"] = accuracy_job.light_directions;
+        j["cell_points"] = job.cell_points == CellPoints::vertex ? "vertex" : "nearest";
+        j["metric"] = "../shared/DESIGN.md section 4: back-lit vertices, entry by ray cast, exact thickness against the triangles";
+        j["rows"] = rows;
+        j["skipped"] = skipped;
+        const std::string json_text = j.dump(1) + "\n";
+        write_file_bytes(dir + "/study.json", std::vector<uint8_t>(json_text.begin(), json_text.end()));
+        write_file_bytes(dir + "/study.csv", std::vector<uint8_t>(csv.begin(), csv.end()));
+        if (charts) write_study_plots(j, dir);
+    };
     for (uint32_t n : resolutions) {
         job.resolution = n;
         auto t0 = std::chrono::steady_clock::now();
@@ -191,25 +207,16 @@ int run_study(const Args& args) {
                                   a.lut.transmittance.max, a.tsm.voxels.mean, a.tsm.voxels.p95, a.tsm.voxels.max, a.tsm.diagonal.mean,
                                   a.tsm.transmittance.mean, a.tsm.transmittance.max, a.samples);
                     csv += line;
+                    save(false);
                     std::printf("N %3u %-5s %-7s %2u bits: %8.2f s, %10zu bytes, lut error mean %.4f max %.4f voxels (tsm %.4f)%s\n", n,
                                 thickness.c_str(), ep_name.c_str(), bits, seconds, bytes.size(), a.lut.voxels.mean, a.lut.voxels.max,
                                 a.tsm.voxels.mean, paper ? "  [paper]" : "");
                     std::fflush(stdout);
                 }
             }
+        save();  // the charts so far
     }
-    nlohmann::ordered_json j;
-    j["lucent"] = LUCENT_VERSION_STRING;
-    j["input"] = args.positional[0];
-    j["light_directions"] = accuracy_job.light_directions;
-    j["cell_points"] = job.cell_points == CellPoints::vertex ? "vertex" : "nearest";
-    j["metric"] = "../shared/DESIGN.md section 4: back-lit vertices, entry by ray cast, exact thickness against the triangles";
-    j["rows"] = rows;
-    j["skipped"] = skipped;
-    const std::string json_text = j.dump(1) + "\n";
-    write_file_bytes(dir + "/study.json", std::vector<uint8_t>(json_text.begin(), json_text.end()));
-    write_file_bytes(dir + "/study.csv", std::vector<uint8_t>(csv.begin(), csv.end()));
-    write_study_plots(j, dir);
+    save();
     std::printf("wrote %s/study.csv, study.json, error-vs-bytes.png and error-vs-time.png (%zu configurations)\n", dir.c_str(),
                 rows.size());
     return 0;
@@ -233,8 +240,9 @@ const Command study_command = {
     "and two charts: DIR/error-vs-bytes.png and DIR/error-vs-time.png (mean\n"
     "error as a fraction of the diagonal; one curve per mode along resolution;\n"
     "the paper's configuration, voxel/center/8 bits, ringed; translucent\n"
-    "shadow maps as a reference line). --plot-from redraws the charts of an\n"
-    "earlier study.json without baking.",
+    "shadow maps as a reference line). The files are rewritten after every\n"
+    "configuration, so a study stopped part-way keeps what it measured.\n"
+    "--plot-from redraws the charts of an earlier study.json without baking.",
     {
         {"out", 'o', "DIR", "output folder (default: study)"},
         {"resolutions", 0, "LIST", "voxels along the longest axis (default 16,24,32,48,64,96,128; the largest take longest, and those past 65535 cells or an 8 GiB float table are skipped with a warning)"},

@@ -2,7 +2,8 @@
 # Reproduces docs/study.md: `lucent study` on the three samples and two CGAL
 # corpus meshes (libcgal-demo's data.tar.gz), 16 light directions, the charts
 # copied to docs/study/ and the tables printed for the document.
-# Slow: about an hour on 2 cores, mostly the N = 96 bakes.
+# Slow: over an hour on 2 cores, mostly the N = 96 bakes (the bottle alone
+# took 24 minutes).
 #
 # usage: scripts/make-study.sh [BUILD_DIR]
 set -eu
@@ -18,9 +19,9 @@ run() {  # NAME INPUT RESOLUTIONS
 }
 run bottle samples/bottle.glb 16,24,32,48,56,64,96
 run torus samples/torus.glb 16,24,32,48,60,96
-run cube-cavity samples/cube-cavity.glb 16,25,32,48,64,96
-run cactus "$work/data/meshes/cactus.off" 16,24,32,48,64
-run anchor "$work/data/meshes/anchor.off" 16,24,32,48,64
+run cube-cavity samples/cube-cavity.glb 16,25,32,48,64
+run cactus "$work/data/meshes/cactus.off" 16,24,32,48,64,96,128
+run anchor "$work/data/meshes/anchor.off" 16,24,32,48,64,96
 python3 scripts/study-table.py cube-cavity="$work/cube-cavity/study.json@25" torus="$work/torus/study.json@60" \
   bottle="$work/bottle/study.json@56" cactus="$work/cactus/study.json@48" anchor="$work/anchor/study.json@48"
 python3 scripts/study-table.py --sweep cube-cavity="$work/cube-cavity/study.json" torus="$work/torus/study.json" \

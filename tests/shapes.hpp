@@ -23,6 +23,15 @@ inline void add_box(Primitive& p, const Vec3& lo, const Vec3& hi, bool inward) {
     }
 }
 
+// `scene` with every position p of its first mesh moved to p * scale + shift
+// * scale on each axis.
+inline Scene scaled_copy(Scene scene, double scale, double shift) {
+    for (Primitive& p : scene.meshes[0].primitives)
+        for (Vec3& v : p.positions)
+            for (size_t a = 0; a < 3; ++a) v[a] = v[a] * scale + shift * scale;
+    return scene;
+}
+
 // A scene of one mesh ("test") holding `primitives` at the origin: one
 // translucent material ("m") for all of them, or with medium_per_primitive
 // one each ("m0", "m1", ...: separate media). translucent = false gives

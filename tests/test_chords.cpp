@@ -471,11 +471,7 @@ TEST_CASE("exact chords do not depend on the mesh's scale or position (1e-6 to 1
     const CellsResult r0 = cells_of(base, 12);
     const ChordTracer t0(r0.solid_ptrs, r0.cells.grid);
     for (double scale : {1e-6, 1e6}) {
-        Scene s = base;
-        for (Primitive& p : s.meshes[0].primitives)
-            for (Vec3& v : p.positions)
-                for (size_t a = 0; a < 3; ++a) v[a] = v[a] * scale + 3.0 * scale;
-        const CellsResult r = cells_of(s, 12);
+        const CellsResult r = cells_of(lucent::test::scaled_copy(base, scale, 3.0), 12);
         REQUIRE(r.cells.cells.size() == r0.cells.cells.size());
         const ChordTracer t(r.solid_ptrs, r.cells.grid);
         const auto& c0 = r0.cells.cells;

@@ -90,11 +90,7 @@ TEST_CASE("Scales 1e-6 and 1e6 through the whole bake give the same cells and th
     const Scene base = make_sample("cube-cavity");
     const Baked b0 = bake(base, 10);
     for (double scale : {1e-6, 1e6}) {
-        Scene s = base;
-        for (Primitive& p : s.meshes[0].primitives)
-            for (Vec3& v : p.positions)
-                for (size_t a = 0; a < 3; ++a) v[a] = v[a] * scale + 2.0 * scale;
-        const Baked b = bake(s, 10);
+        const Baked b = bake(lucent::test::scaled_copy(base, scale, 2.0), 10);
         CAPTURE(scale);
         REQUIRE(b.lut.cell_count() == b0.lut.cell_count());
         CHECK(b.lut.grid().voxel_size == Approx(b0.lut.grid().voxel_size * scale).epsilon(1e-12));

@@ -255,7 +255,9 @@ int run_bake(const Args& args) {
             std::fprintf(stderr, "lucent: warning: a reduced table only shrinks with the prans codec; --codec raw keeps every byte\n");
         if (!mesh_lights.directions.empty()) {
             timer.stage("reduce");
-            const uint64_t full_bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near).size();
+            // The full table's size, for the report only (an extra encode).
+            const uint64_t full_bytes =
+                report_path.empty() ? 0 : encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near).size();
             const LightReduction red = reduce_to_lights(r, mesh_lights, lut);
             reduction = {{"light_directions", mesh_lights.directions.size()}, {"cone_degrees", mesh_lights.cone_degrees},
                          {"directions_sampled", red.directions}, {"pairs", red.pairs}, {"pairs_kept", red.pairs_kept},

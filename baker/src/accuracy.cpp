@@ -43,26 +43,19 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
     sigma.resize(channels, {1.0, 1.0, 1.0});
     const bool merged = channels == 1 && r.solids.size() > 1;
 
-    detail::FirstHit surface;
-    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    double diagonal = 0.0;
+    const detail::FirstHit surface = detail::first_hit_of(r.solids, diagonal);
+    if (surface.empty()) return report;
     std::vector<std::vector<Vec3>> normals(r.solids.size());
     for (size_t s = 0; s < r.solids.size(); ++s) {
         const Solid& solid = r.solids[s];
         normals[s].assign(solid.points.size(), Vec3{0, 0, 0});
         for (const auto& t : solid.triangles) {
             const Vec3 &a = solid.points[t[0]], &b = solid.points[t[1]], &c = solid.points[t[2]];
-            surface.add(a, b, c);
             const Vec3 n = cross(sub(b, a), sub(c, a));  // area-weighted
             for (uint32_t v : t) normals[s][v] = add(normals[s][v], n);
         }
-        for (const Vec3& p : solid.points)
-            for (size_t k = 0; k < 3; ++k) {
-                lo[k] = std::min(lo[k], p[k]);
-                hi[k] = std::max(hi[k], p[k]);
-            }
     }
-    if (surface.empty()) return report;
-    surface.build();
     // Only vertices the bake gave a cell: surfaces no light reaches from
     // outside (a cavity's walls, the inner wall of a bottle's glass, media
     // hidden inside others) are never shaded through the table.
@@ -77,7 +70,7 @@ AccuracyReport measure_accuracy(const CellsResult& r, const Lut& lut, const Accu
         }
     }
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
-    const double diagonal = length(sub(hi, lo)), voxel = r.cells.grid.voxel_size;
+    const double voxel = r.cells.grid.voxel_size;
 
     std::vector<Samples> per(directions);
     tbb::parallel_for(uint32_t(0), directions, [&](uint32_t d) {

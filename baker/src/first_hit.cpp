@@ -5,6 +5,8 @@
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 namespace lucent::detail {
@@ -42,6 +44,25 @@ bool FirstHit::cast(const Vec3& from, const Vec3& towards, Vec3& hit) const {
     if (!p) return false;
     hit = {p->x(), p->y(), p->z()};
     return true;
+}
+
+FirstHit first_hit_of(const std::vector<Solid>& solids, double& diagonal) {
+    FirstHit surface;
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (const Solid& s : solids) {
+        for (const auto& t : s.triangles) surface.add(s.points[t[0]], s.points[t[1]], s.points[t[2]]);
+        for (const Vec3& p : s.points)
+            for (size_t a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], p[a]);
+                hi[a] = std::max(hi[a], p[a]);
+            }
+    }
+    diagonal = 0.0;
+    if (surface.empty()) return surface;
+    surface.build();
+    for (size_t a = 0; a < 3; ++a) diagonal += (hi[a] - lo[a]) * (hi[a] - lo[a]);
+    diagonal = std::sqrt(diagonal);
+    return surface;
 }
 
 }  // namespace lucent::detail

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "lucent/baker/scene.hpp"
+#include "lucent/baker/solids.hpp"
 
 #include <memory>
 
@@ -29,5 +30,10 @@ private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
+
+// A built FirstHit over every triangle of `solids`, and the diagonal of
+// their points' bounds (what the light rays start beyond). Empty (and
+// diagonal 0) when the solids hold no triangle.
+FirstHit first_hit_of(const std::vector<Solid>& solids, double& diagonal);
 
 }  // namespace lucent::detail

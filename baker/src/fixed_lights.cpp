@@ -93,19 +93,10 @@ LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights,
     if (lut_load(lookup_bytes.data(), lookup_bytes.size(), lookup) != LutResult::ok)
         throw Error(Status::runtime, "reduce_to_lights: the cell table does not decode");
 
-    detail::FirstHit surface;
-    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-    for (const Solid& s : r.solids) {
-        for (const auto& t : s.triangles) surface.add(s.points[t[0]], s.points[t[1]], s.points[t[2]]);
-        for (const Vec3& p : s.points)
-            for (size_t a = 0; a < 3; ++a) {
-                lo[a] = std::min(lo[a], p[a]);
-                hi[a] = std::max(hi[a], p[a]);
-            }
-    }
+    double diagonal = 0.0;
+    const detail::FirstHit surface = detail::first_hit_of(r.solids, diagonal);
     if (surface.empty()) throw Error(Status::usage, "reduce_to_lights: no triangles");
-    surface.build();
-    const double diagonal = length(sub(hi, lo)), same_point = 1e-9 * diagonal + 1e-300;
+    const double same_point = 1e-9 * diagonal + 1e-300;
 
     // Exit points: the cells' points, and the vertices that have a cell.
     struct Exit {

@@ -711,70 +711,112 @@ inline bool prans_build_table(const uint8_t* freq_bytes, std::vector<uint32_t>& 
     return true;
 }
 
-// The length codes of chords (i, j), i = 0..j, into len[i]: the binary64
-// form of prans_length_code(), exact under its limits on mul and shift.
-inline void prans_length_column(const double* px, const double* py, const double* pz, uint32_t j, uint32_t mul,
-                                uint32_t shift, uint32_t max_code, int32_t* len) {
-    if (mul == 0) {
-        std::fill(len, len + j + 1, 0);
-        return;
-    }
-    const double dmul = double(mul), half = std::ldexp(1.0, int(shift) - 1), inv = std::ldexp(1.0, -int(shift));
-    const double top = double(max_code);
-    const double qx = px[j], qy = py[j], qz = pz[j];
-    uint32_t i = 0;
-#if LUCENT_LUT_SSE2
-    const __m128d vx = _mm_set1_pd(qx), vy = _mm_set1_pd(qy), vz = _mm_set1_pd(qz);
-    const __m128d vmul = _mm_set1_pd(dmul), vhalf = _mm_set1_pd(half), vinv = _mm_set1_pd(inv), vtop = _mm_set1_pd(top);
-    for (; i + 2 <= j + 1; i += 2) {
-        const __m128d dx = _mm_sub_pd(_mm_loadu_pd(px + i), vx);
-        const __m128d dy = _mm_sub_pd(_mm_loadu_pd(py + i), vy);
-        const __m128d dz = _mm_sub_pd(_mm_loadu_pd(pz + i), vz);
-        // Each square is below 2^48 and the sum below 2^50: exact.
-        const __m128d n = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
-        const __m128d root = _mm_cvtepi32_pd(_mm_cvttpd_epi32(_mm_sqrt_pd(n)));  // floor, as the root is >= 0
-        const __m128d code = _mm_min_pd(_mm_mul_pd(_mm_add_pd(_mm_mul_pd(root, vmul), vhalf), vinv), vtop);
-        const __m128i c32 = _mm_cvttpd_epi32(code);  // floor of a value >= 0
-        len[i] = _mm_cvtsi128_si32(c32);
-        len[i + 1] = _mm_cvtsi128_si32(_mm_srli_si128(c32, 4));
-    }
-#endif
-    for (; i <= j; ++i) {
+// The length codes of chords (i, j) for one column j: the binary64 form of
+// prans_length_code(), exact under its limits on mul and shift (so a
+// contracted multiply-add gives the same value).
+struct PransLengthColumn {
+    const double *px, *py, *pz;  // cell positions (prans_position), by cell
+    double qx, qy, qz;           // cell j's
+    double mul, half, inv, top;
+    bool on;                     // mul != 0
+
+    PransLengthColumn(const double* x, const double* y, const double* z, uint32_t j, uint32_t length_mul,
+                      uint32_t shift, uint32_t max_code)
+        : px(x), py(y), pz(z), qx(x[j]), qy(y[j]), qz(z[j]), mul(double(length_mul)),
+          half(length_mul ? std::ldexp(1.0, int(shift) - 1) : 0.0), inv(std::ldexp(1.0, -int(shift))),
+          top(double(max_code)), on(length_mul != 0) {}
+
+    int32_t code(uint32_t i) const {
+        if (!on) return 0;
         const double dx = px[i] - qx, dy = py[i] - qy, dz = pz[i] - qz;
         const double root = std::floor(std::sqrt(dx * dx + dy * dy + dz * dz));
-        len[i] = int32_t(std::min(std::floor((root * dmul + half) * inv), top));
+        return int32_t(std::min(std::floor((root * mul + half) * inv), top));
     }
-}
-
-// ctx[i] = prans_activity_context(prev[i], prev[i - 1], prev[i + 1]) for
-// 1 <= i <= j - 2, four at a time where SSE2 is there: the bit length of
-// g < 2^15 is the exponent of float(g), exact.
-inline void prans_context_column(const int32_t* prev, uint32_t j, uint8_t* ctx) {
-    uint32_t i = 1;
 #if LUCENT_LUT_SSE2
-    const __m128i cap = _mm_set1_epi32(0x7FFF), zero = _mm_setzero_si128(), bias = _mm_set1_epi32(126);
-    for (; i + 4 + 1 <= j; i += 4) {
-        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + i));
-        const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + i - 1));
-        const __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + i + 1));
-        auto absdiff = [&](__m128i x, __m128i y) {
-            const __m128i t = _mm_sub_epi32(x, y);
-            const __m128i sign = _mm_srai_epi32(t, 31);
-            return _mm_sub_epi32(_mm_xor_si128(t, sign), sign);
+    // Chords i .. i + 3, as four int32 lanes.
+    __m128i code4(uint32_t i) const {
+        if (!on) return _mm_setzero_si128();
+        const __m128d vx = _mm_set1_pd(qx), vy = _mm_set1_pd(qy), vz = _mm_set1_pd(qz);
+        auto two = [&](uint32_t at) LUCENT_LUT_INLINE {
+            const __m128d dx = _mm_sub_pd(_mm_loadu_pd(px + at), vx);
+            const __m128d dy = _mm_sub_pd(_mm_loadu_pd(py + at), vy);
+            const __m128d dz = _mm_sub_pd(_mm_loadu_pd(pz + at), vz);
+            // Each square is below 2^48 and the sum below 2^50: exact.
+            const __m128d n = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
+            const __m128d root = _mm_cvtepi32_pd(_mm_cvttpd_epi32(_mm_sqrt_pd(n)));  // floor, as the root is >= 0
+            const __m128d c = _mm_min_pd(
+                _mm_mul_pd(_mm_add_pd(_mm_mul_pd(root, _mm_set1_pd(mul)), _mm_set1_pd(half)), _mm_set1_pd(inv)),
+                _mm_set1_pd(top));
+            return _mm_cvttpd_epi32(c);  // floor of a value >= 0, in the two low lanes
         };
-        __m128i g = _mm_add_epi32(absdiff(b, c), absdiff(d, b));
-        const __m128i over = _mm_cmpgt_epi32(g, cap);
-        g = _mm_or_si128(_mm_and_si128(over, cap), _mm_andnot_si128(over, g));
-        // float(g) has exponent 127 + floor(log2 g); bit length = that - 126.
-        const __m128i expo = _mm_srli_epi32(_mm_castps_si128(_mm_cvtepi32_ps(g)), 23);
-        __m128i n = _mm_sub_epi32(expo, bias);
-        n = _mm_andnot_si128(_mm_cmpeq_epi32(g, zero), n);  // g = 0 gives 0
-        alignas(16) int32_t out[4];
-        _mm_store_si128(reinterpret_cast<__m128i*>(out), n);
-        for (int t = 0; t < 4; ++t) ctx[i + uint32_t(t)] = uint8_t(out[t]);
+        return _mm_unpacklo_epi64(two(i), two(i + 2));
     }
 #endif
-    for (; i + 1 < j; ++i) ctx[i] = uint8_t(prans_activity_context(prev[i], prev[i - 1], prev[i + 1]));
+};
+
+// len[i] for i = 0..j.
+inline void prans_length_column(const PransLengthColumn& lc, uint32_t j, int32_t* len) {
+    uint32_t i = 0;
+#if LUCENT_LUT_SSE2
+    for (; i + 4 <= j + 1; i += 4) _mm_storeu_si128(reinterpret_cast<__m128i*>(len + i), lc.code4(i));
+#endif
+    for (; i <= j; ++i) len[i] = lc.code(i);
+}
+
+#if LUCENT_LUT_SSE2
+// Four int32 codes, each within [0, 2^bits) once checked, stored as T.
+inline void prans_store4(uint8_t* dst, __m128i code) {
+    const __m128i packed = _mm_packus_epi16(_mm_packs_epi32(code, code), code);
+    const uint32_t four = uint32_t(_mm_cvtsi128_si32(packed));
+    std::memcpy(dst, &four, 4);
+}
+inline void prans_store4(uint16_t* dst, __m128i code) {
+    // Biased into int16 for the signed pack, then back.
+    const __m128i biased = _mm_sub_epi32(code, _mm_set1_epi32(32768));
+    const __m128i h = _mm_xor_si128(_mm_packs_epi32(biased, biased), _mm_set1_epi16(int16_t(0x8000)));
+    alignas(16) uint16_t v[8];
+    _mm_store_si128(reinterpret_cast<__m128i*>(v), h);
+    std::memcpy(dst, v, 8);
+}
+#endif
+
+#if LUCENT_LUT_SSE2
+// The contexts of entries i .. i + 3 (1 <= i, i + 4 < j, so every neighbour
+// exists), from prev = the previous column's deficits: the bit length of
+// g < 2^15 is the exponent of float(g), exact.
+inline __m128i prans_context4(const int32_t* prev, uint32_t i) {
+    const __m128i cap = _mm_set1_epi32(0x7FFF), zero = _mm_setzero_si128(), bias = _mm_set1_epi32(126);
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + i));
+    const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + i - 1));
+    const __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + i + 1));
+    auto absdiff = [&](__m128i x, __m128i y) LUCENT_LUT_INLINE {
+        const __m128i t = _mm_sub_epi32(x, y);
+        const __m128i sign = _mm_srai_epi32(t, 31);
+        return _mm_sub_epi32(_mm_xor_si128(t, sign), sign);
+    };
+    __m128i g = _mm_add_epi32(absdiff(b, c), absdiff(d, b));
+    const __m128i over = _mm_cmpgt_epi32(g, cap);
+    g = _mm_or_si128(_mm_and_si128(over, cap), _mm_andnot_si128(over, g));
+    // float(g) has exponent 127 + floor(log2 g); bit length = that - 126.
+    const __m128i expo = _mm_srli_epi32(_mm_castps_si128(_mm_cvtepi32_ps(g)), 23);
+    return _mm_andnot_si128(_mm_cmpeq_epi32(g, zero), _mm_sub_epi32(expo, bias));  // g = 0 gives 0
+}
+#endif
+
+// The decode table row of entry i's context, ctx(i, j) * 4096 (below
+// 2^16), for 1 <= i <= j - 2, four at a time where SSE2 is there.
+inline void prans_context_rows(const int32_t* prev, uint32_t j, uint16_t* row) {
+    uint32_t i = 1;
+#if LUCENT_LUT_SSE2
+    for (; i + 4 + 1 <= j; i += 4) {
+        const __m128i c = prans_context4(prev, i);  // 0 to 15: packs exactly
+        const __m128i r = _mm_slli_epi16(_mm_packs_epi32(c, c), int(prans_prob_bits));
+        const uint64_t four = uint64_t(_mm_cvtsi128_si64(r));
+        std::memcpy(row + i, &four, 8);
+    }
+#endif
+    for (; i + 1 < j; ++i)
+        row[i] = uint16_t(prans_activity_context(prev[i], prev[i - 1], prev[i + 1]) << prans_prob_bits);
 }
 
 // Decodes one PRANS channel of the cells `cells` (records of 12 bytes) into
@@ -815,79 +857,130 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
         pz[i] = double(p[2]);
     }
     std::vector<int32_t> prev_v(n, 0), cur_v(n, 0), resid(n, 0), len(n, 0);
-    std::vector<uint8_t> ctx(n, 0);
+    std::vector<uint16_t> row(n, 0);  // per entry, its context's first slot in the decode table
+    std::vector<uint8_t> tok(n, 0);
     const uint32_t* const entries = table.data();
     uint64_t k = 0;
-    bool bad_run = false;
+
+    // The residual of entry `at` from its token byte: a direct token's byte
+    // is its residual plus 8; the others (16 to 31) take their extra bits,
+    // in entry order; 255 is no token.
+    auto escaped = [&](uint32_t at) LUCENT_LUT_INLINE -> bool {
+        const uint32_t low = tok[at];
+        if (low < 16) {
+            resid[at] = int32_t(low) - 8;
+            return true;
+        }
+        const uint32_t nb = low - 12;
+        if (nb > max_extra || nb > extra_bits - extra_pos) return false;
+        const uint32_t v = uint32_t(load_u64(extra + (extra_pos >> 3)) >> (extra_pos & 7)) & ((1u << nb) - 1);
+        extra_pos += nb;
+        resid[at] = unzigzag((1u << nb) | v);
+        return true;
+    };
+    // One token with state s and context ctx_of, the entry's table word
+    // returned. The caller guarantees a word to read (the branch-free
+    // renormalization reads it whether or not it is used). A slot of an
+    // unused context gives 255 in the low byte, which the residual step
+    // rejects; the state it leaves is garbage but keeps every load in bounds.
+    auto token = [&](uint32_t& s, uint32_t first_slot) LUCENT_LUT_INLINE -> uint32_t {
+        const uint32_t e = entries[first_slot + (s & (prans_prob_total - 1))];
+        s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);
+        const uint32_t w = load_u16(words);
+        const bool need = s < prans_state_low;
+        s = need ? (s << 16) | w : s;
+        words += need ? 2 : 0;
+        return e;
+    };
 
     for (uint32_t j = 0; j < cell_count; ++j) {
         const int32_t* const prev = prev_v.data();
         int32_t* const cur = cur_v.data();
-        // Contexts: the ends of the column by the general rule, the rest in
-        // a loop without branches.
-        ctx[0] = uint8_t(prans_context(prev, 0, j));
-        prans_context_column(prev, j, ctx.data());
-        if (j >= 2) ctx[j - 1] = uint8_t(prans_context(prev, j - 1, j));
-        ctx[j] = 0;
-        prans_length_column(px.data(), py.data(), pz.data(), j, prm.length_mul, prm.length_shift, max_code, len.data());
-
-        // Tokens. Each entry reads at most one word: with enough left for
-        // the whole column, no entry checks and renormalization needs no
-        // branch (the word is read whether or not it is used).
+        T* const col = out + packed_count(j);
+        const PransLengthColumn lengths(px.data(), py.data(), pz.data(), j, prm.length_mul, prm.length_shift, max_code);
+        // An entry reads at most one word: with enough left for the whole
+        // column, no entry checks.
         const bool checked = uint64_t(words_end - words) < 2 * (uint64_t(j) + 1);
+        // Deficits and codes: with the planar prediction cur[i] - prev[i] is
+        // the running sum of the residuals down the column, and code = len -
+        // cur must lie in [0, max_code]. No check is needed on the sum
+        // itself: while every entry before it was in range, an entry's
+        // deficit is exact (previous deficits within +-2^17, a residual
+        // within +-2^19), so the first bad entry of a corrupt column is seen
+        // as bad, and the column is rejected whatever wrapped after it (the
+        // arithmetic is unsigned, so wrapping is defined).
+        uint32_t run = 0;
+        uint32_t range = 0;  // its sign bit is set by any code outside [0, max_code]
+        auto finish_entry = [&](uint32_t i, int32_t length_code) LUCENT_LUT_INLINE {
+            uint32_t deficit;
+            if (i == j) {
+                deficit = uint32_t(resid[i]);
+            } else {
+                run += uint32_t(resid[i]);
+                deficit = uint32_t(prev[i]) + run;
+            }
+            cur[i] = int32_t(deficit);
+            const uint32_t code = uint32_t(length_code) - deficit;
+            range |= code | (max_code - code);
+            col[i] = T(code);
+        };
+#if LUCENT_LUT_SSE2
+        __m128i vrun = _mm_setzero_si128(), vrange = _mm_setzero_si128();
+        // Entries at .. at + 3 (none the diagonal) from their residuals r and
+        // length codes l, four lanes at a time.
+        auto finish4 = [&](__m128i r, __m128i l, uint32_t at) LUCENT_LUT_INLINE {
+            r = _mm_add_epi32(r, _mm_slli_si128(r, 4));
+            r = _mm_add_epi32(r, _mm_slli_si128(r, 8));
+            r = _mm_add_epi32(r, vrun);
+            vrun = _mm_shuffle_epi32(r, 0xFF);
+            const __m128i c = _mm_add_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(prev + at)), r);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(cur + at), c);
+            const __m128i code = _mm_sub_epi32(l, c);
+            vrange = _mm_or_si128(vrange, _mm_or_si128(code, _mm_sub_epi32(_mm_set1_epi32(int32_t(max_code)), code)));
+            prans_store4(col + at, code);
+        };
+        // The running sum and range out of the lanes, for scalar entries.
+        auto lanes_to_scalar = [&]() LUCENT_LUT_INLINE {
+            alignas(16) int32_t v[4];
+            _mm_store_si128(reinterpret_cast<__m128i*>(v), vrange);
+            range |= uint32_t(v[0] | v[1] | v[2] | v[3]);
+            run = uint32_t(_mm_cvtsi128_si32(vrun));
+        };
+#endif
+        // In passes over the column. Contexts: the ends of the column by the
+        // general rule, the rest in a loop without branches.
+        row[0] = uint16_t(prans_context(prev, 0, j) << prans_prob_bits);
+        prans_context_rows(prev, j, row.data());
+        if (j >= 2) row[j - 1] = uint16_t(prans_context(prev, j - 1, j) << prans_prob_bits);
+        row[j] = 0;
+        prans_length_column(lengths, j, len.data());
+
+        // Tokens, their bytes into tok.
         uint32_t i = 0;
-        auto token = [&](uint32_t& s, uint32_t i_) LUCENT_LUT_INLINE -> bool {
-            const uint32_t slot = s & (prans_prob_total - 1);
-            const uint32_t e = entries[size_t(ctx[i_]) * prans_prob_total + slot];
-            s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);
-            if (checked) {
+        if (checked) {
+            for (; i <= j; ++i, ++k) {
+                uint32_t& s = x[k % prans_states];
+                const uint32_t e = entries[row[i] + (s & (prans_prob_total - 1))];
+                s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);
                 if (s < prans_state_low) {
-                    if (words == words_end) return false;
+                    if (words == words_end) return LutResult::corrupt_stream;
                     s = (s << 16) | load_u16(words);
                     words += 2;
                 }
-            } else {
-                const uint32_t w = load_u16(words);
-                const bool need = s < prans_state_low;
-                s = need ? (s << 16) | w : s;
-                words += need ? 2 : 0;
+                tok[i] = uint8_t(e);
             }
-            const uint32_t low = e & 0xFF;
-            if (low < 16) {
-                resid[i_] = int32_t(low) - 8;
-            } else {
-                const uint32_t nb = low - 12;
-                if (nb > max_extra || nb > extra_bits - extra_pos) return false;
-                const uint32_t v = uint32_t(load_u64(extra + (extra_pos >> 3)) >> (extra_pos & 7)) & ((1u << nb) - 1);
-                extra_pos += nb;
-                resid[i_] = unzigzag((1u << nb) | v);
-            }
-            return true;
-        };
-        // Up to a multiple of 8 one by one, then blocks of 8 with every
-        // state at a fixed place (the compiler keeps them in registers).
-        for (; i <= j && k % prans_states != 0; ++i, ++k)
-            if (!token(x[k % prans_states], i)) return LutResult::corrupt_stream;
-        for (; i + prans_states <= j + 1; i += prans_states, k += prans_states) {
-            bool ok = token(x[0], i);
-            ok &= token(x[1], i + 1);
-            ok &= token(x[2], i + 2);
-            ok &= token(x[3], i + 3);
-            ok &= token(x[4], i + 4);
-            ok &= token(x[5], i + 5);
-            ok &= token(x[6], i + 6);
-            ok &= token(x[7], i + 7);
-            if (!ok) return LutResult::corrupt_stream;
+        } else {
+            for (; i <= j; ++i, ++k) tok[i] = uint8_t(token(x[k % prans_states], row[i]));
         }
-        for (; i <= j; ++i, ++k)
-            if (!token(x[k % prans_states], i)) return LutResult::corrupt_stream;
 
-        T* const col = out + packed_count(j);
         if (max_error > 0) {
-            // Near-lossless: the residual counts in steps of 2 max_error + 1,
-            // and a value pushed past either end of the code range is
-            // clamped (the original is inside, so the error only shrinks).
-            // Every deficit depends on the clamped one before it: serial.
+            // Near-lossless: the residuals first; each counts in steps of
+            // 2 max_error + 1, and a value pushed past either end of the
+            // code range is clamped (the original is inside, so the error
+            // only shrinks). Every deficit depends on the clamped one before
+            // it: serial.
+            for (uint32_t i1 = 0; i1 <= j; ++i1)
+                if (!escaped(i1)) return LutResult::corrupt_stream;
             const int64_t step = 2 * int64_t(max_error) + 1;
             for (uint32_t i2 = 0; i2 <= j; ++i2) {
                 const int64_t pred = i2 == j ? 0 : (i2 == 0 ? prev[0] : int64_t(cur[i2 - 1]) + prev[i2] - prev[i2 - 1]);
@@ -898,27 +991,39 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
             std::swap(prev_v, cur_v);
             continue;
         }
-        // Deficits: with the planar prediction cur[i] - prev[i] is the
-        // running sum of the residuals down the column. The sum is kept in
-        // 64 bits and bounded, so nothing below can overflow; a column with
-        // any code outside [0, max_code] is rejected before its deficits are
-        // used, so valid previous columns hold deficits within +-2^16.
-        int64_t run = 0;
-        for (uint32_t i2 = 0; i2 < j; ++i2) {
-            run += resid[i2];
-            cur[i2] = int32_t(int64_t(prev[i2]) + run);
-            bad_run |= run > (int64_t(1) << 30) || run < -(int64_t(1) << 30);
+        // Lossless: residuals, deficits and codes in one pass, sixteen
+        // entries at a time (the diagonal excluded); a block with a token
+        // that has extra bits takes them one entry at a time.
+        uint32_t i2 = 0;
+#if LUCENT_LUT_SSE2
+        {
+            const __m128i high = _mm_set1_epi8(int8_t(0xF0)), zero = _mm_setzero_si128(), eight = _mm_set1_epi32(8);
+            for (; i2 + 16 <= j; i2 += 16) {
+                const __m128i t = _mm_loadu_si128(reinterpret_cast<const __m128i*>(tok.data() + i2));
+                __m128i r[4];
+                if (_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_and_si128(t, high), zero)) == 0xFFFF) {
+                    const __m128i lo = _mm_unpacklo_epi8(t, zero), hi = _mm_unpackhi_epi8(t, zero);
+                    r[0] = _mm_sub_epi32(_mm_unpacklo_epi16(lo, zero), eight);
+                    r[1] = _mm_sub_epi32(_mm_unpackhi_epi16(lo, zero), eight);
+                    r[2] = _mm_sub_epi32(_mm_unpacklo_epi16(hi, zero), eight);
+                    r[3] = _mm_sub_epi32(_mm_unpackhi_epi16(hi, zero), eight);
+                } else {
+                    for (uint32_t e = i2; e < i2 + 16; ++e)
+                        if (!escaped(e)) return LutResult::corrupt_stream;
+                    for (uint32_t q = 0; q < 4; ++q)
+                        r[q] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(resid.data() + i2 + 4 * q));
+                }
+                for (uint32_t q = 0; q < 4; ++q)
+                    finish4(r[q], _mm_loadu_si128(reinterpret_cast<const __m128i*>(len.data() + i2 + 4 * q)), i2 + 4 * q);
+            }
+            lanes_to_scalar();
         }
-        cur[j] = resid[j];
-        if (bad_run) return LutResult::corrupt_stream;
-        // Codes: length code minus deficit, each within [0, max_code].
-        int32_t range = 0;
-        for (uint32_t i2 = 0; i2 <= j; ++i2) {
-            const int32_t code = len[i2] - cur[i2];
-            range |= code | (int32_t(max_code) - code);
-            col[i2] = T(code);
+#endif
+        for (; i2 <= j; ++i2) {
+            if (!escaped(i2)) return LutResult::corrupt_stream;
+            finish_entry(i2, len[i2]);
         }
-        if (range < 0) return LutResult::corrupt_stream;
+        if (int32_t(range) < 0) return LutResult::corrupt_stream;
         std::swap(prev_v, cur_v);
     }
     // Exactly every word and every extra bit used (the last byte padded with

@@ -8,15 +8,17 @@
 // lucent's is lut_decode() of the whole channel (the runtime's own path);
 // the others decompress the packed bytes.
 //
-// Tables (chosen before the exact chords engine existed; they stay so that
-// issue 4's recorded figures remain comparable, bench_chords measures the
-// exact engine's own tables):
+// Tables:
 //   cube-cavity  analytic: chord length minus its overlap with the cavity
 //                sphere (r = 0.3), between the cells' surface points;
-//   torus, bottle  the voxel engine (chords.hpp, the paper's voxel counting)
-//                over the real cells; the bottle both as one medium (the
-//                paper's) and as two channels (glass, liquid);
-//   cube-cavity at N = 60, which gives M near 20000, analytic.
+//   torus, bottle  the exact engine (exact_chords(), what `lucent bake`
+//                writes by default) over the real cells; the bottle both as
+//                one medium (the paper's) and as two channels (glass,
+//                liquid), and at 16 bits;
+//   cube-cavity at N = 60, which gives M near 20000, analytic (an exact bake
+//                of its 200 M chords would take minutes here).
+// Until 2026-12-17 the torus and the bottle were voxel-engine tables, from
+// before the exact engine; issue 4's earlier figures are on those.
 // The paper's dense 8-bit bottle table at 56^3 is 17.5 MB; the goal is at
 // most 1/16 of it (1.09 MB) for the bottle at 56.
 //
@@ -98,7 +100,7 @@ Table analytic_cube(const std::string& samples, uint32_t n) {
     return out;
 }
 
-std::vector<Table> voxel_tables(const std::string& path, const std::string& label, uint32_t n, bool with_16_bits) {
+std::vector<Table> exact_tables(const std::string& path, const std::string& label, uint32_t n, bool with_16_bits) {
     const lucent::CellsResult r = cells_of(path, n);
     std::vector<Table> out;
     std::vector<std::string> names;
@@ -107,10 +109,10 @@ std::vector<Table> voxel_tables(const std::string& path, const std::string& labe
         if (!merge && r.solids.size() < 2) continue;
         lucent::ChordsJob job;
         job.merge_media = merge;
-        const lucent::ChordTable t = lucent::voxel_chords(r.voxels, r.cells, job);
+        const lucent::ChordTable t = lucent::exact_chords(r.solid_ptrs, r.cells, job);
         for (uint32_t bits : {8u, 16u}) {
             if (bits == 16 && !(merge && with_16_bits)) continue;
-            Table tab{label + " N=" + std::to_string(n) + " voxel" + (merge ? "" : " 2 media") + (bits == 16 ? " 16-bit" : ""), {}};
+            Table tab{label + " N=" + std::to_string(n) + " exact" + (merge ? "" : " 2 media") + (bits == 16 ? " 16-bit" : ""), {}};
             tab.lut = lucent::make_lut(r.cells, lucent::Endpoints::surface, t, bits,
                                        merge ? std::vector<std::string>{"all"} : names);
             out.push_back(std::move(tab));
@@ -290,8 +292,8 @@ int main(int argc, char** argv) {
     }
     try {
         run(analytic_cube(samples, 25), runs);
-        for (const Table& t : voxel_tables(samples + "/torus.glb", "torus", 60, false)) run(t, runs);
-        for (const Table& t : voxel_tables(samples + "/bottle.glb", "bottle", 56, true)) run(t, runs);
+        for (const Table& t : exact_tables(samples + "/torus.glb", "torus", 60, false)) run(t, runs);
+        for (const Table& t : exact_tables(samples + "/bottle.glb", "bottle", 56, true)) run(t, runs);
         std::printf("paper: the bottle's dense 8-bit table at 56^3 is 17.5 MB; the goal is 1/16 of it, 1.094 MB\n");
         if (!quick) run(analytic_cube(samples, 60), runs);  // M near 20000
     } catch (const std::exception& e) {

@@ -819,6 +819,22 @@ inline void prans_context_rows(const int32_t* prev, uint32_t j, uint16_t* row) {
         row[i] = uint16_t(prans_activity_context(prev[i], prev[i - 1], prev[i + 1]) << prans_prob_bits);
 }
 
+// One token of the unchecked loop: state s, the next word at w (read
+// whether or not it is used), the entry's context row. Returns its decode
+// table word. Renormalization by a mask rather than a branch: whether a
+// state needs a word is close to random.
+LUCENT_LUT_INLINE inline uint32_t prans_step(uint32_t& s, const uint8_t*& w, const uint32_t* entries,
+                                             uint32_t first_slot) {
+    const uint32_t e = entries[first_slot + (s & (prans_prob_total - 1))];
+    s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);
+    const uint32_t word = load_u16(w);
+    const uint32_t need = s < prans_state_low ? 1u : 0u;
+    const uint32_t mask = 0u - need;
+    s = (s & ~mask) | (((s << 16) | word) & mask);
+    w += need * 2;
+    return e;
+}
+
 // Decodes one PRANS channel of the cells `cells` (records of 12 bytes) into
 // out, packed_count(M) entries. Column by column, in passes: the contexts
 // and the length codes (independent per entry, vectorizable), the tokens
@@ -970,6 +986,26 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
                 tok[i] = uint8_t(e);
             }
         } else {
+            // Up to a multiple of 8 one by one, then blocks of 8 with the
+            // states and the word pointer in locals (registers: nothing
+            // stored can alias them).
+            for (; i <= j && k % prans_states != 0; ++i, ++k) tok[i] = uint8_t(token(x[k % prans_states], row[i]));
+            const uint8_t* w = words;
+            uint32_t s0 = x[0], s1 = x[1], s2 = x[2], s3 = x[3], s4 = x[4], s5 = x[5], s6 = x[6], s7 = x[7];
+            for (; i + prans_states <= j + 1; i += prans_states, k += prans_states) {
+                const uint16_t* r = row.data() + i;
+                uint8_t* t = tok.data() + i;
+                t[0] = uint8_t(prans_step(s0, w, entries, r[0]));
+                t[1] = uint8_t(prans_step(s1, w, entries, r[1]));
+                t[2] = uint8_t(prans_step(s2, w, entries, r[2]));
+                t[3] = uint8_t(prans_step(s3, w, entries, r[3]));
+                t[4] = uint8_t(prans_step(s4, w, entries, r[4]));
+                t[5] = uint8_t(prans_step(s5, w, entries, r[5]));
+                t[6] = uint8_t(prans_step(s6, w, entries, r[6]));
+                t[7] = uint8_t(prans_step(s7, w, entries, r[7]));
+            }
+            x[0] = s0, x[1] = s1, x[2] = s2, x[3] = s3, x[4] = s4, x[5] = s5, x[6] = s6, x[7] = s7;
+            words = w;
             for (; i <= j; ++i, ++k) tok[i] = uint8_t(token(x[k % prans_states], row[i]));
         }
 

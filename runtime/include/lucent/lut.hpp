@@ -811,8 +811,7 @@ inline void prans_context_rows(const int32_t* prev, uint32_t j, uint16_t* row) {
     for (; i + 4 + 1 <= j; i += 4) {
         const __m128i c = prans_context4(prev, i);  // 0 to 15: packs exactly
         const __m128i r = _mm_slli_epi16(_mm_packs_epi32(c, c), int(prans_prob_bits));
-        const uint64_t four = uint64_t(_mm_cvtsi128_si64(r));
-        std::memcpy(row + i, &four, 8);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(row + i), r);  // the four low lanes
     }
 #endif
     for (; i + 1 < j; ++i)

@@ -60,7 +60,7 @@
 #endif
 
 #if defined(__SSE2__) || defined(_M_X64)
-#include <emmintrin.h>  // compiler-provided; only to vectorize one square root
+#include <emmintrin.h>  // compiler-provided; the PRANS decoder's vector passes
 #define LUCENT_LUT_SSE2 1
 #endif
 
@@ -893,11 +893,12 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
         resid[at] = unzigzag((1u << nb) | v);
         return true;
     };
-    // One token with state s and context ctx_of, the entry's table word
-    // returned. The caller guarantees a word to read (the branch-free
-    // renormalization reads it whether or not it is used). A slot of an
-    // unused context gives 255 in the low byte, which the residual step
-    // rejects; the state it leaves is garbage but keeps every load in bounds.
+    // One token with state s in the context whose decode-table row starts
+    // at first_slot, the entry's table word returned. The caller guarantees
+    // a word to read (the branch-free renormalization reads it whether or
+    // not it is used). A slot of an unused context gives 255 in the low
+    // byte, which the residual step rejects; the state it leaves is garbage
+    // but keeps every load in bounds.
     auto token = [&](uint32_t& s, uint32_t first_slot) LUCENT_LUT_INLINE -> uint32_t {
         const uint32_t e = entries[first_slot + (s & (prans_prob_total - 1))];
         s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);

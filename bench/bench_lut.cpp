@@ -16,7 +16,8 @@
 //                one medium (the paper's) and as two channels (glass,
 //                liquid), and at 16 bits;
 //   cube-cavity at N = 60, which gives M near 20000, analytic (an exact bake
-//                of its 200 M chords would take minutes here).
+//                of its 204 M chords would add about a minute at the torus
+//                bake's 3.45 M pairs/s, bench_chords 2026-12-17).
 // Until 2026-12-17 the torus and the bottle were voxel-engine tables, from
 // before the exact engine; issue 4's earlier figures are on those.
 // The paper's dense 8-bit bottle table at 56^3 is 17.5 MB; the goal is at

@@ -818,14 +818,24 @@ inline void prans_context_rows(const int32_t* prev, uint32_t j, uint16_t* row) {
         row[i] = uint16_t(prans_activity_context(prev[i], prev[i - 1], prev[i + 1]) << prans_prob_bits);
 }
 
-// One token of the unchecked loop: state s, the next word at w (read
-// whether or not it is used), the entry's context row. Returns its decode
-// table word. Renormalization by a mask rather than a branch: whether a
+// The symbol of state s in the context whose decode-table row starts at
+// first_slot (ctx * 4096): s advanced, not yet renormalized; returns the
+// entry's table word. A slot of an unused context gives 255 in the low
+// byte, which the residual step rejects; the state it leaves is garbage but
+// keeps every later load in bounds.
+LUCENT_LUT_INLINE inline uint32_t prans_advance(uint32_t& s, const uint32_t* entries, uint32_t first_slot) {
+    const uint32_t e = entries[first_slot + (s & (prans_prob_total - 1))];
+    s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);
+    return e;
+}
+
+// One token of the unchecked loop: prans_advance(), then renormalization
+// from the next word at w, which the caller guarantees is there (it is read
+// whether or not it is used). By a mask rather than a branch: whether a
 // state needs a word is close to random.
 LUCENT_LUT_INLINE inline uint32_t prans_step(uint32_t& s, const uint8_t*& w, const uint32_t* entries,
                                              uint32_t first_slot) {
-    const uint32_t e = entries[first_slot + (s & (prans_prob_total - 1))];
-    s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);
+    const uint32_t e = prans_advance(s, entries, first_slot);
     const uint32_t word = load_u16(w);
     const uint32_t need = s < prans_state_low ? 1u : 0u;
     const uint32_t mask = 0u - need;
@@ -893,21 +903,6 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
         resid[at] = unzigzag((1u << nb) | v);
         return true;
     };
-    // One token with state s in the context whose decode-table row starts
-    // at first_slot, the entry's table word returned. The caller guarantees
-    // a word to read (the branch-free renormalization reads it whether or
-    // not it is used). A slot of an unused context gives 255 in the low
-    // byte, which the residual step rejects; the state it leaves is garbage
-    // but keeps every load in bounds.
-    auto token = [&](uint32_t& s, uint32_t first_slot) LUCENT_LUT_INLINE -> uint32_t {
-        const uint32_t e = entries[first_slot + (s & (prans_prob_total - 1))];
-        s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);
-        const uint32_t w = load_u16(words);
-        const bool need = s < prans_state_low;
-        s = need ? (s << 16) | w : s;
-        words += need ? 2 : 0;
-        return e;
-    };
 
     for (uint32_t j = 0; j < cell_count; ++j) {
         const int32_t* const prev = prev_v.data();
@@ -921,10 +916,11 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
         // the running sum of the residuals down the column, and code = len -
         // cur must lie in [0, max_code]. No check is needed on the sum
         // itself: while every entry before it was in range, an entry's
-        // deficit is exact (previous deficits within +-2^17, a residual
-        // within +-2^19), so the first bad entry of a corrupt column is seen
-        // as bad, and the column is rejected whatever wrapped after it (the
-        // arithmetic is unsigned, so wrapping is defined).
+        // deficit is exact (previous deficits within +-2^16, as len and code
+        // both lie in [0, 2^16); a residual within +-2^18), so the first bad
+        // entry of a corrupt column is seen as bad, and the column is
+        // rejected whatever wrapped after it (the arithmetic is unsigned, so
+        // wrapping is defined).
         uint32_t run = 0;
         uint32_t range = 0;  // its sign bit is set by any code outside [0, max_code]
         auto finish_entry = [&](uint32_t i, int32_t length_code) LUCENT_LUT_INLINE {
@@ -976,8 +972,7 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
         if (checked) {
             for (; i <= j; ++i, ++k) {
                 uint32_t& s = x[k % prans_states];
-                const uint32_t e = entries[row[i] + (s & (prans_prob_total - 1))];
-                s = (e >> 20) * (s >> prans_prob_bits) + ((e >> 8) & 0xFFF);
+                const uint32_t e = prans_advance(s, entries, row[i]);
                 if (s < prans_state_low) {
                     if (words == words_end) return LutResult::corrupt_stream;
                     s = (s << 16) | load_u16(words);
@@ -989,7 +984,7 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
             // Up to a multiple of 8 one by one, then blocks of 8 with the
             // states and the word pointer in locals (registers: nothing
             // stored can alias them).
-            for (; i <= j && k % prans_states != 0; ++i, ++k) tok[i] = uint8_t(token(x[k % prans_states], row[i]));
+            for (; i <= j && k % prans_states != 0; ++i, ++k) tok[i] = uint8_t(prans_step(x[k % prans_states], words, entries, row[i]));
             const uint8_t* w = words;
             uint32_t s0 = x[0], s1 = x[1], s2 = x[2], s3 = x[3], s4 = x[4], s5 = x[5], s6 = x[6], s7 = x[7];
             for (; i + prans_states <= j + 1; i += prans_states, k += prans_states) {
@@ -1006,7 +1001,7 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
             }
             x[0] = s0, x[1] = s1, x[2] = s2, x[3] = s3, x[4] = s4, x[5] = s5, x[6] = s6, x[7] = s7;
             words = w;
-            for (; i <= j; ++i, ++k) tok[i] = uint8_t(token(x[k % prans_states], row[i]));
+            for (; i <= j; ++i, ++k) tok[i] = uint8_t(prans_step(x[k % prans_states], words, entries, row[i]));
         }
 
         if (max_error > 0) {

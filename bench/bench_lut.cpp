@@ -1,11 +1,13 @@
-// LUT codec: size and decode speed of lucent's PRANS codec against general
+// LUT codec: size and decode speed of lucent's PRANS32 codec (the default;
+// also its scalar decoder, and codec 1, PRANS with 8 states) against general
 // compressors on the same packed bytes, in the same run:
 //   zstd -19            (libzstd, ZSTD_compress level 19, single thread)
 //   libdeflate level 12 (raw DEFLATE, libdeflate's strongest level)
 // Sizes are bits per stored value (packed upper triangle, diagonal included).
 // Decode speed is decoded bytes per second on one thread (16-bit codes are
 // 2 bytes), median of runs:
-// lucent's is lut_decode() of the whole channel (the runtime's own path);
+// lucent's is lut_load() of the whole file (the runtime's own path, AVX2
+// where the CPU has it; "scalar" rows keep the decoder off its AVX2 passes);
 // the others decompress the packed bytes.
 //
 // Tables:
@@ -56,6 +58,29 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 
 using lucent::bench::median;
 using lucent::bench::peak_rss_mib;
+
+// Median seconds of lut_parse() + the decoder over runs (lut_load() when
+// avx2; the decoder kept off its AVX2 passes otherwise); 0 when a decode
+// fails or its codes differ from the table's.
+double decode_seconds(const std::vector<uint8_t>& file, const lucent::LutContent& want, int runs, bool avx2) {
+    std::vector<double> times;
+    for (int k = 0; k < runs; ++k) {
+        lucent::Lut lut;
+        const auto t0 = Clock::now();
+        lucent::LutView view;
+        lucent::LutResult r = lucent::lut_parse(file.data(), file.size(), view);
+        if (r == lucent::LutResult::ok) r = lucent::lut_detail::decode(view, lut, {}, avx2);
+        times.push_back(seconds_since(t0));
+        if (r != lucent::LutResult::ok) return 0.0;
+        if (k == 0)
+            for (size_t c = 0; c < want.channels.size(); ++c)
+                if (want.bits == 8 ? std::memcmp(lut.codes(uint32_t(c)), want.channels[c].codes8.data(), want.channels[c].codes8.size()) != 0
+                                   : std::memcmp(lut.codes(uint32_t(c)), want.channels[c].codes16.data(),
+                                                 want.channels[c].codes16.size() * 2) != 0)
+                    return 0.0;
+    }
+    return median(times);
+}
 
 // Length of [p, q] inside the sphere |x| < r.
 double sphere_overlap(const lucent::Vec3& p, const lucent::Vec3& q, double r) {
@@ -239,14 +264,29 @@ void run(const Table& t, int runs) {
                 double(file.size()) / 1e6, 100.0 * double(file.size() - channel_bytes) / double(file.size()),
                 same ? "" : "  ROUND TRIP FAILED");
     std::printf("  %-20s %8s %10s %10s %12s\n", "codec", "bits/val", "MB", "encode s", "decode MB/s");
-    std::printf("  %-20s %8.3f %10.3f %10.2f %12.0f\n", "lucent prans", bpv, channel_bytes / 1e6, encode_s, mbs);
+    std::printf("  %-20s %8.3f %10.3f %10.2f %12.0f\n", "lucent prans32", bpv, channel_bytes / 1e6, encode_s, mbs);
+    {
+        // The same file on the decoder's scalar path (a CPU without AVX2),
+        // and codec 1 (8 states), the format's first PRANS, both ways.
+        const double scalar_s = decode_seconds(file, t.lut, runs, false);
+        t0 = Clock::now();
+        const std::vector<uint8_t> file8 = lucent::encode_lut(t.lut, lucent::LutCodec::prans);
+        const double encode8_s = seconds_since(t0);
+        const double s8 = decode_seconds(file8, t.lut, runs, true), s8_scalar = decode_seconds(file8, t.lut, runs, false);
+        same = same && scalar_s > 0 && s8 > 0 && s8_scalar > 0;
+        const double bpv8 = bpv + 8.0 * (double(file8.size()) - double(file.size())) / double(values);
+        std::printf("  %-20s %8s %10s %10s %12.0f\n", "  prans32 scalar", "", "", "", scalar_s > 0 ? raw_bytes / scalar_s / 1e6 : 0.0);
+        std::printf("  %-20s %8.3f %10.3f %10.2f %12.0f\n", "lucent prans (8)", bpv8, bpv8 * double(values) / 8e6, encode8_s,
+                    s8 > 0 ? raw_bytes / s8 / 1e6 : 0.0);
+        std::printf("  %-20s %8s %10s %10s %12.0f\n", "  prans (8) scalar", "", "", "", s8_scalar > 0 ? raw_bytes / s8_scalar / 1e6 : 0.0);
+    }
     std::printf("  %-20s %8.3f %10.3f %10.2f %12.0f\n", "zstd -19", zbpv, zbytes / 1e6, zenc,
                 raw_bytes / median(zdec) / 1e6);
     std::printf("  %-20s %8.3f %10.3f %10.2f %12.0f\n", "libdeflate 12", dbpv, dbytes / 1e6, denc,
                 raw_bytes / median(ddec) / 1e6);
     // Near-lossless (decoded codes within delta of the table).
     for (uint32_t delta : {1u, 2u}) {
-        const std::vector<uint8_t> nl = lucent::encode_lut(t.lut, lucent::LutCodec::prans, delta);
+        const std::vector<uint8_t> nl = lucent::encode_lut(t.lut, lucent::LutCodec::prans32, delta);
         std::vector<double> nd;
         uint32_t worst = 0;
         for (int k = 0; k < runs; ++k) {

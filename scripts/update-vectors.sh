@@ -7,4 +7,6 @@ build=${1:-"$root/build"}
 cmake --build "$build" --target make_vectors
 rm -rf "$root/tests/conformance/vectors"
 mkdir -p "$root/tests/conformance/vectors"
-"$build/tests/conformance/make_vectors" "$root/tests/conformance/vectors"
+gen="$build/bin/make_vectors"
+[ -x "$gen" ] || gen="$build/tests/conformance/make_vectors"
+"$gen" "$root/tests/conformance/vectors"

@@ -275,6 +275,11 @@ TEST_CASE("lucent validate and inspect refuse bad tables with the spec's error n
     CHECK(missing.exit_code == 2);
     CHECK(run_cli("inspect '" + vectors + "bad_identifier.tlut'").exit_code == 3);
     CHECK(run_cli("inspect '" + vectors + "valid_prans8_smooth.tlut'").exit_code == 0);
+    const Run prans32 = run_cli("inspect '" + vectors + "valid_prans32_noisy.tlut' --json");
+    CHECK(prans32.exit_code == 0);
+    CHECK(prans32.out.find("\"prans32\"") != std::string::npos);
+    CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --codec zip").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "bottle.glb' -o x.tlut --codec raw --near-lossless 1").exit_code == 1);
     CHECK(run_cli("validate '" + samples + "bottle.glb'").exit_code == 3);  // glTF without EXT_mesh_thickness_lut
     const Run bad_bits = run_cli("bake '" + samples + "bottle.glb' -o x.tlut --bits 12");
     CHECK(bad_bits.exit_code == 1);

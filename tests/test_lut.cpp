@@ -81,10 +81,10 @@ void require_same(const LutContent& c, const Lut& lut) {
 
 }  // namespace
 
-TEST_CASE("lut round trip: raw and prans, 8 and 16 bits, smooth and noisy codes", "[lut]") {
+TEST_CASE("lut round trip: raw, prans and prans32, 8 and 16 bits, smooth and noisy codes", "[lut]") {
     for (uint32_t bits : {8u, 16u})
         for (uint32_t noise : {0u, 3u, 255u, 40000u})
-            for (LutCodec codec : {LutCodec::raw, LutCodec::prans}) {
+            for (LutCodec codec : {LutCodec::raw, LutCodec::prans, LutCodec::prans32}) {
                 if (bits == 8 && noise > 255) continue;
                 CAPTURE(bits, noise, int(codec));
                 const LutContent c = make_content(150, 2, bits, noise);
@@ -379,6 +379,118 @@ TEST_CASE("voxel chords of the bottle: bounded by the chord, zero on the diagona
                 CHECK(std::abs(back.thickness(i, j, ch) - t.thickness[ch][packed_index(i, j)]) <=
                       0.5 * back.scale(ch) * 1.0001 + 1e-7);
     for (uint32_t i = 0; i < m; ++i) CHECK(back.cell_of(back.cells()[i].point) == i);
+}
+
+namespace {
+
+// The codes of every channel of a decoded table, in packed order.
+std::vector<uint32_t> all_codes(const Lut& lut) {
+    std::vector<uint32_t> out;
+    for (uint32_t ch = 0; ch < lut.channel_count(); ++ch)
+        for (uint64_t k = 0; k < packed_count(lut.cell_count()); ++k)
+            out.push_back(lut.bits() == 8 ? static_cast<const uint8_t*>(lut.codes(ch))[k]
+                                          : static_cast<const uint16_t*>(lut.codes(ch))[k]);
+    return out;
+}
+
+// lut_detail::decode() with and without the AVX2 passes: the same result
+// and, when accepted, the same codes. Returns the result.
+LutResult decode_both_ways(const LutView& view, std::vector<uint32_t>* codes = nullptr) {
+    Lut vector_lut, scalar_lut;
+    const LutResult with = lut_detail::decode(view, vector_lut, {}, true);
+    const LutResult without = lut_detail::decode(view, scalar_lut, {}, false);
+    REQUIRE(with == without);
+    if (with == LutResult::ok) {
+        const std::vector<uint32_t> a = all_codes(vector_lut);
+        REQUIRE(a == all_codes(scalar_lut));
+        if (codes) *codes = a;
+    }
+    return with;
+}
+
+}  // namespace
+
+TEST_CASE("prans32 and prans: the same codes on every decoder path, at every column length", "[lut]") {
+#if LUCENT_LUT_AVX2
+    if (!lut_detail::prans_cpu_has_avx2()) WARN("this CPU has no AVX2: only the scalar decoder runs");
+#else
+    WARN("built without the AVX2 decoder passes: only the scalar decoder runs");
+#endif
+    // Column lengths around the blocks of 8 and 32, escapes (noise), 8 and
+    // 16 bits, lossless and near-lossless.
+    for (uint32_t m : {1u, 7u, 31u, 32u, 33u, 40u, 64u, 65u, 97u, 300u})
+        for (uint32_t bits : {8u, 16u})
+            for (uint32_t noise : {0u, 2u, 200u})
+                for (uint32_t delta : {0u, 2u}) {
+                    CAPTURE(m, bits, noise, delta);
+                    const LutContent c = make_content(m, 2, bits, noise, m + noise);
+                    std::vector<uint32_t> codes[2];
+                    size_t sizes[2];
+                    int n = 0;
+                    for (LutCodec codec : {LutCodec::prans, LutCodec::prans32}) {
+                        const std::vector<uint8_t> file = encode_lut(c, codec, delta);
+                        sizes[n] = file.size();
+                        LutView view;
+                        REQUIRE(lut_parse(file.data(), file.size(), view) == LutResult::ok);
+                        CHECK(view.channels[0].codec == uint32_t(codec));
+                        REQUIRE(decode_both_ways(view, &codes[n]) == LutResult::ok);
+                        ++n;
+                    }
+                    // Both within delta of the content (near-lossless
+                    // codes can differ: each codec keeps whichever
+                    // predictor came out smaller, and the sizes differ).
+                    uint32_t worst = 0;
+                    for (int q = 0; q < 2; ++q) {
+                        size_t at = 0;
+                        for (const LutChannel& ch : c.channels)
+                            for (size_t k = 0; k < ch.codes8.size() + ch.codes16.size(); ++k, ++at) {
+                                const int64_t want = bits == 8 ? ch.codes8[k] : ch.codes16[k];
+                                worst = std::max<uint32_t>(worst, uint32_t(std::llabs(int64_t(codes[q][at]) - want)));
+                            }
+                    }
+                    CHECK(worst <= delta);
+                    // 24 more states per channel (96 header bytes); each
+                    // state's last two words move from the stream into the
+                    // header, so the stream is up to 48 bytes shorter.
+                    CHECK(sizes[1] + 2 * 48 + 16 >= sizes[0] + 2 * 96);
+                    CHECK(sizes[1] <= sizes[0] + 2 * 96 + 16);
+                }
+}
+
+TEST_CASE("corrupt codec data gives the same result with and without the AVX2 passes", "[lut]") {
+    // The checksums are checked by lut_parse(); changing the parsed bytes
+    // afterwards reaches the decoder. Only fields the decoder checks are
+    // changed: frequencies, states, stream words and extra bits (the sizes
+    // and the length fields are lut_parse()'s, which the view relies on).
+    std::mt19937 rng(99);
+    size_t accepted = 0, rejected = 0;
+    for (LutCodec codec : {LutCodec::prans, LutCodec::prans32})
+        for (uint32_t bits : {8u, 16u}) {
+            const LutContent c = make_content(90, 1, bits, bits == 8 ? 20 : 3000, bits);
+            const std::vector<uint8_t> file = encode_lut(c, codec);
+            const uint32_t states = prans_state_count(uint32_t(codec));
+            for (int trial = 0; trial < 300; ++trial) {
+                std::vector<uint8_t> bytes = file;
+                LutView view;
+                REQUIRE(lut_parse(bytes.data(), bytes.size(), view) == LutResult::ok);
+                uint8_t* data = const_cast<uint8_t*>(view.channels[0].data);
+                const size_t header = prans_header_bytes(states);
+                const size_t size = size_t(view.channels[0].data_bytes);
+                for (int edit = 0; edit < 1 + trial % 3; ++edit) {
+                    size_t at;
+                    switch (rng() % 4) {
+                        case 0: at = rng() % prans_freq_bytes; break;                      // frequencies
+                        case 1: at = prans_freq_bytes + 16 + rng() % (4 * states); break;  // states
+                        default: at = header + rng() % (size - header); break;             // stream, extra bits
+                    }
+                    data[at] = uint8_t(data[at] ^ (1u << (rng() % 8)));
+                }
+                CAPTURE(int(codec), bits, trial);
+                (decode_both_ways(view) == LutResult::ok ? accepted : rejected) += 1;
+            }
+        }
+    // Most changes break the stream; a few land on bits no decision reads.
+    CHECK(rejected > accepted);
 }
 
 TEST_CASE("near-lossless prans: every code within the stated error, smaller, deterministic", "[lut]") {

@@ -164,10 +164,12 @@ int run_bake(const Args& args) {
     if (bits != 8 && bits != 16) throw Error(Status::usage, "--bits must be 8 or 16");
     const std::string media = args.get("media", "separate");
     if (media != "separate" && media != "merged") throw Error(Status::usage, "--media must be separate or merged");
-    const std::string codec_arg = args.get("codec", "prans");
-    if (codec_arg != "prans" && codec_arg != "raw") throw Error(Status::usage, "--codec must be prans or raw");
+    const std::string codec_arg = args.get("codec", "prans32");
+    if (codec_arg != "prans32" && codec_arg != "prans" && codec_arg != "raw")
+        throw Error(Status::usage, "--codec must be prans32, prans or raw");
+    const LutCodec codec = codec_arg == "raw" ? LutCodec::raw : codec_arg == "prans" ? LutCodec::prans : LutCodec::prans32;
     const uint32_t near = args.has("near-lossless") ? parse_uint("near-lossless", args.get("near-lossless"), 0, lut_max_code_error) : 0;
-    if (near > 0 && codec_arg == "raw") throw Error(Status::usage, "--near-lossless needs --codec prans");
+    if (near > 0 && codec == LutCodec::raw) throw Error(Status::usage, "--near-lossless needs --codec prans32 or prans");
 
     const std::string report_path = args.get("report", "");
     CellsJob job = cells_job_from(args);
@@ -251,13 +253,13 @@ int run_bake(const Args& args) {
             if (mesh_lights.directions.size() == lights.directions.size())
                 throw Error(Status::usage, "--scene-lights: mesh " + std::to_string(r.mesh) + " has no instance in the scene");
         }
-        if (!mesh_lights.directions.empty() && codec_arg == "raw")
+        if (!mesh_lights.directions.empty() && codec == LutCodec::raw)
             std::fprintf(stderr, "lucent: warning: a reduced table only shrinks with the prans codec; --codec raw keeps every byte\n");
         if (!mesh_lights.directions.empty()) {
             timer.stage("reduce");
             // The full table's size, for the report only (an extra encode).
             const uint64_t full_bytes =
-                report_path.empty() ? 0 : encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near).size();
+                report_path.empty() ? 0 : encode_lut(lut, codec, near).size();
             const LightReduction red = reduce_to_lights(r, mesh_lights, lut);
             reduction = {{"light_directions", mesh_lights.directions.size()}, {"cone_degrees", mesh_lights.cone_degrees},
                          {"directions_sampled", red.directions}, {"pairs", red.pairs}, {"pairs_kept", red.pairs_kept},
@@ -267,7 +269,7 @@ int run_bake(const Args& args) {
                         static_cast<unsigned long long>(red.pairs), red.pairs ? 100.0 * double(red.pairs_kept) / double(red.pairs) : 0.0);
             timer.stage("encode");
         }
-        std::vector<uint8_t> bytes = encode_lut(lut, codec_arg == "raw" ? LutCodec::raw : LutCodec::prans, near);
+        std::vector<uint8_t> bytes = encode_lut(lut, codec, near);
         const uint64_t values = packed_count(uint32_t(lut.cells.size())) * lut.channels.size();
         std::printf("%s: mesh %d, %zu cells, %zu channel(s), %u bits, LUT %llu bytes (%.3f bits per value)\n", out.c_str(),
                     r.mesh, lut.cells.size(), lut.channels.size(), bits, static_cast<unsigned long long>(bytes.size()),
@@ -387,8 +389,8 @@ const Command bake_command = {
         {"thickness", 0, "MODE", "exact (default: against the triangles) or voxel (the paper's voxel counting)"},
         {"report", 'r', "REPORT.json", "write a report: grid, cells, stage times and peak RSS, LUT bytes, accuracy"},
         {"media", 0, "MODE", "separate (one channel per medium, default) or merged (one channel)"},
-        {"codec", 0, "NAME", "prans (default, lossless) or raw"},
-        {"near-lossless", 0, "E", "prans within E codes of the quantized table (0..15, default 0: lossless)"},
+        {"codec", 0, "NAME", "prans32 (default: lossless, 32 rANS states), prans (8 states, for readers that predate codec 2) or raw"},
+        {"near-lossless", 0, "E", "prans32/prans within E codes of the quantized table (0..15, default 0: lossless)"},
         {"max-error", 0, "E", "choose resolution and bits: the smallest whose mean error (DESIGN.md's metric) is at most E, in voxels (0.5), diagonal fraction (0.002d) or transmittance (0.01t); --resolution is then the largest tried (default 256)"},
         {"light-dir", 0, "X,Y,Z", "lights fixed relative to the object, towards the light in mesh space (repeatable): keep only the pairs they use (a reduced table, much smaller; other lights read 0)", true},
         {"scene-lights", 0, "", "like --light-dir, for each KHR_lights_punctual directional light the input places (per instance of the mesh)"},

@@ -20,7 +20,9 @@ void throw_invalid(const std::string& path, LutResult r, const char* step) {
     throw Error(Status::invalid_input, path + ": invalid .tlut: " + lut_result_name(r) + " (" + step + ")");
 }
 
-const char* codec_name(uint32_t codec) { return codec == lut_codec_raw ? "raw" : codec == lut_codec_prans ? "prans" : "?"; }
+const char* codec_name(uint32_t codec) {
+    return codec == lut_codec_raw ? "raw" : codec == lut_codec_prans ? "prans" : codec == lut_codec_prans32 ? "prans32" : "?";
+}
 const char* endpoints_name(uint8_t e) { return e == lut_endpoints_surface ? "surface" : "center"; }
 
 int run_validate(const Args& args) {

@@ -127,7 +127,7 @@ struct LengthModel {
 
 template <class T>
 std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_t>& cells, uint32_t bits,
-                                        uint32_t mul, uint32_t shift, uint32_t max_error) {
+                                        uint32_t mul, uint32_t shift, uint32_t max_error, uint32_t states) {
     using namespace lut_detail;
     const uint32_t m = uint32_t(cells.size() / 12);
     const uint32_t max_code = (1u << bits) - 1;
@@ -183,9 +183,9 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     }
 
     // Pass 2, backward: rANS with interleaved states (entry k uses state
-    // k mod prans_states); words come out in reverse decoding order.
-    uint32_t x[prans_states];
-    std::fill(x, x + prans_states, prans_state_low);
+    // k mod states); words come out in reverse decoding order.
+    uint32_t x[prans_max_states];
+    std::fill(x, x + states, prans_state_low);
     std::vector<uint16_t> words;
     std::vector<uint32_t> at_of(m + 1);
     for (uint32_t j = m; j-- > 0;) {
@@ -200,7 +200,7 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
             const uint64_t k = packed_count(j) + i;
             const size_t at = at_of[i];
             const uint32_t f = freq[at];
-            uint32_t& s = x[k % prans_states];
+            uint32_t& s = x[k % states];
             // Renormalize first so that the step keeps the state below 2^32.
             if (uint64_t(s) >= (uint64_t(f) << (32 - prans_prob_bits))) {
                 words.push_back(uint16_t(s));
@@ -212,11 +212,11 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     std::reverse(words.begin(), words.end());
 
     std::vector<uint8_t> out;
-    out.reserve(prans_fixed_bytes + words.size() * 2 + extra.size());
+    out.reserve(prans_header_bytes(states) + words.size() * 2 + extra.size());
     for (uint16_t f : freq) put_u16(out, f);
     put_u64(out, uint64_t(words.size()) * 2);
     put_u64(out, extra.size());
-    for (uint32_t st : x) put_u32(out, st);
+    for (uint32_t k = 0; k < states; ++k) put_u32(out, x[k]);
     put_u32(out, mul);
     out.push_back(uint8_t(shift));
     out.push_back(0);
@@ -325,14 +325,16 @@ double estimate_bits(const T* codes, const std::vector<uint8_t>& cells, uint32_t
     return total;
 }
 
-std::vector<uint8_t> prans_encode(const LutContent& lut, size_t channel, uint32_t max_error) {
+std::vector<uint8_t> prans_encode(const LutContent& lut, size_t channel, uint32_t max_error, LutCodec codec) {
+    if (codec != LutCodec::prans && codec != LutCodec::prans32) throw Error(Status::usage, "prans_encode needs a prans codec");
+    const uint32_t states = prans_state_count(uint32_t(codec));
     const LutChannel& ch = lut.channels.at(channel);
     const std::vector<uint8_t> cells = cell_records(lut.cells);
     uint32_t mul, shift;
     length_factor(lut.grid.voxel_size, ch.scale, mul, shift);
     auto encode = [&](uint32_t mu, uint32_t sh) {
-        return lut.bits == 8 ? prans_encode_codes(ch.codes8.data(), cells, 8, mu, sh, max_error)
-                             : prans_encode_codes(ch.codes16.data(), cells, 16, mu, sh, max_error);
+        return lut.bits == 8 ? prans_encode_codes(ch.codes8.data(), cells, 8, mu, sh, max_error, states)
+                             : prans_encode_codes(ch.codes16.data(), cells, 16, mu, sh, max_error, states);
     };
     if (mul == 0) return encode(0, 0);
     // The length predictor pays where chords run inside the medium (one
@@ -357,7 +359,9 @@ std::vector<uint8_t> prans_encode(const LutContent& lut, size_t channel, uint32_
 std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t max_error) {
     if (max_error > lut_max_code_error)
         throw Error(Status::usage, "the near-lossless error is at most " + std::to_string(lut_max_code_error) + " codes");
-    if (max_error > 0 && codec != LutCodec::prans) throw Error(Status::usage, "near-lossless needs the prans codec");
+    const bool prans = codec == LutCodec::prans || codec == LutCodec::prans32;
+    if (codec != LutCodec::raw && !prans) throw Error(Status::usage, "unknown codec " + std::to_string(uint32_t(codec)));
+    if (max_error > 0 && !prans) throw Error(Status::usage, "near-lossless needs a prans codec");
     const uint32_t m = uint32_t(lut.cells.size());
     if (lut.cells.empty() || lut.cells.size() > lut_max_cells)
         throw Error(Status::usage, "a .tlut holds 1 to 65535 cells, not " + std::to_string(lut.cells.size()));
@@ -431,8 +435,9 @@ std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t 
 
     // The channels' codec data are independent: encoded side by side.
     std::vector<std::vector<uint8_t>> encoded(lut.channels.size());
-    if (codec == LutCodec::prans)
-        tbb::parallel_for(size_t(0), lut.channels.size(), [&](size_t c) { encoded[c] = prans_encode(lut, c, max_error); });
+    if (prans)
+        tbb::parallel_for(size_t(0), lut.channels.size(),
+                          [&](size_t c) { encoded[c] = prans_encode(lut, c, max_error, codec); });
     for (uint32_t c = 0; c < lut.channels.size(); ++c) {
         const LutChannel& ch = lut.channels[c];
         start = begin_section(c + 1, lut_section_channel, c);

@@ -190,21 +190,21 @@ int main(int argc, char** argv) {
     // Valid vectors.
     const lucent::LutContent one = content(1, 1, 8, 1, false);
     write("valid_one_cell_raw8", lucent::encode_lut(one, lucent::LutCodec::raw), "OK", "M = 1, raw codec", expected(one));
-    write("valid_one_cell_prans8", lucent::encode_lut(one), "OK", "M = 1, PRANS", expected(one));
+    write("valid_one_cell_prans8", lucent::encode_lut(one, lucent::LutCodec::prans), "OK", "M = 1, PRANS", expected(one));
     lucent::LutContent two = content(2, 1, 16, 2, false);
     two.endpoints = lucent::Endpoints::centre;
-    write("valid_two_cells_prans16_center", lucent::encode_lut(two), "OK", "M = 2, 16 bits, center endpoints",
+    write("valid_two_cells_prans16_center", lucent::encode_lut(two, lucent::LutCodec::prans), "OK", "M = 2, 16 bits, center endpoints",
           expected(two));
     const lucent::LutContent raw16 = content(7, 2, 16, 3, false);
     write("valid_raw16_two_channels", lucent::encode_lut(raw16, lucent::LutCodec::raw), "OK", "raw 16-bit, 2 channels",
           expected(raw16));
     const lucent::LutContent smooth = content(40, 1, 8, 4, false);
-    const Bytes smooth_file = lucent::encode_lut(smooth);
+    const Bytes smooth_file = lucent::encode_lut(smooth, lucent::LutCodec::prans);
     write("valid_prans8_smooth", smooth_file, "OK", "PRANS 8-bit, smooth codes", expected(smooth));
     const lucent::LutContent noisy = content(33, 1, 8, 5, true);
-    write("valid_prans8_noisy", lucent::encode_lut(noisy), "OK", "PRANS 8-bit, noisy codes (extra bits)", expected(noisy));
+    write("valid_prans8_noisy", lucent::encode_lut(noisy, lucent::LutCodec::prans), "OK", "PRANS 8-bit, noisy codes (extra bits)", expected(noisy));
     const lucent::LutContent three = content(24, 3, 16, 6, true);
-    write("valid_prans16_three_channels", lucent::encode_lut(three), "OK",
+    write("valid_prans16_three_channels", lucent::encode_lut(three, lucent::LutCodec::prans), "OK",
           "PRANS 16-bit, 3 channels, one all zero (scale 0)", expected(three));
     {
         // Near-lossless: the expected codes are the reconstruction, which
@@ -248,7 +248,7 @@ int main(int argc, char** argv) {
         // The length predictor must be on (lengthMul != 0) for this vector.
         lucent::LutView view;
         if (lucent::lut_parse(file.data(), file.size(), view) != lucent::LutResult::ok) std::abort();
-        if (lucent::lut_detail::prans_params(view.channels[0].data).length_mul == 0) std::abort();
+        if (lucent::lut_detail::prans_params(view.channels[0].data, view.channels[0].codec).length_mul == 0) std::abort();
         lucent::Lut lut;
         if (lucent::lut_load(file.data(), file.size(), lut) != lucent::LutResult::ok) std::abort();
         lucent::LutContent recon = base;
@@ -259,8 +259,31 @@ int main(int argc, char** argv) {
         }
         write("valid_prans8_length_near_lossless1", file, "OK",
               "near-lossless, maxError 1, with length prediction and codes clamped at 0 and 255", expected(recon));
-        write("valid_prans8_length_lossless", lucent::encode_lut(base), "OK",
+        write("valid_prans8_length_lossless", lucent::encode_lut(base, lucent::LutCodec::prans), "OK",
               "lossless with length prediction and saturated codes", expected(base));
+        write("valid_prans32_length_lossless", lucent::encode_lut(base, lucent::LutCodec::prans32), "OK",
+              "codec 2 (32 states), lossless with length prediction and saturated codes", expected(base));
+    }
+    // Codec 2 (PRANS32): columns longer than 32 entries (the blocks of a
+    // vector decoder), extra bits, 16 bits, near-lossless.
+    const lucent::LutContent noisy32 = content(80, 1, 8, 11, true);
+    const Bytes noisy32_file = lucent::encode_lut(noisy32, lucent::LutCodec::prans32);
+    write("valid_prans32_noisy", noisy32_file, "OK", "codec 2, M = 80, 8-bit noisy codes (extra bits)", expected(noisy32));
+    const lucent::LutContent two32 = content(70, 2, 16, 12, true);
+    write("valid_prans32_16bit_two_channels", lucent::encode_lut(two32, lucent::LutCodec::prans32), "OK",
+          "codec 2, M = 70, 16 bits, 2 channels", expected(two32));
+    {
+        const lucent::LutContent base = content(64, 1, 8, 13, true);
+        const Bytes file = lucent::encode_lut(base, lucent::LutCodec::prans32, 3);
+        lucent::Lut lut;
+        if (lucent::lut_load(file.data(), file.size(), lut) != lucent::LutResult::ok) std::abort();
+        lucent::LutContent recon = base;
+        for (size_t k = 0; k < recon.channels[0].codes8.size(); ++k) {
+            const uint8_t v = static_cast<const uint8_t*>(lut.codes(0))[k];
+            if (std::abs(int(v) - int(base.channels[0].codes8[k])) > 3) std::abort();
+            recon.channels[0].codes8[k] = v;
+        }
+        write("valid_prans32_near_lossless3", file, "OK", "codec 2, near-lossless, maxError 3", expected(recon));
     }
     {
         Parts p = split(smooth_file);
@@ -389,7 +412,23 @@ int main(int argc, char** argv) {
                [&](Parts& p) { put32(p.sections[1].bytes, freq_end + 16, get32(p.sections[1].bytes, freq_end + 16) ^ 0x5A5A00); },
                smooth_file);
     parts_edit("corrupt_stream_word", "CORRUPT_STREAM", "a stream word changed",
-               [&](Parts& p) { p.sections[1].bytes[freq_end + 32 + 6] ^= 0xFF; }, smooth_file);
+               [&](Parts& p) { p.sections[1].bytes[freq_end + 56 + 6] ^= 0xFF; }, smooth_file);
+    // Codec 2: its header is 96 bytes longer (32 states), so the same
+    // fields sit elsewhere after the states.
+    const size_t states32_end = freq_end + 16 + 4 * 32;
+    parts_edit("invalid_channel_prans32_short", "INVALID_CHANNEL", "codec 2 data shorter than its 1176-byte header",
+               [&](Parts& p) { p.sections[1].bytes.resize(codec_at + 1100); }, noisy32_file);
+    parts_edit("invalid_channel_prans32_stream_bytes", "INVALID_CHANNEL", "codec 2, streamBytes larger than the data",
+               [&](Parts& p) { put64(p.sections[1].bytes, freq_end, get64(p.sections[1].bytes, freq_end) + 2); }, noisy32_file);
+    parts_edit("invalid_channel_prans32_reserved", "INVALID_CHANNEL", "codec 2, a reserved byte after lengthShift not zero",
+               [&](Parts& p) { p.sections[1].bytes[states32_end + 5] = 1; }, noisy32_file);
+    parts_edit("corrupt_stream_prans32_state", "CORRUPT_STREAM", "codec 2, initial state 31 below 2^16",
+               [&](Parts& p) { put32(p.sections[1].bytes, freq_end + 16 + 4 * 31, 0xFFFF); }, noisy32_file);
+    parts_edit("corrupt_stream_prans32_word", "CORRUPT_STREAM", "codec 2, a stream word changed",
+               [&](Parts& p) { p.sections[1].bytes[states32_end + 8 + 40] ^= 0xFF; }, noisy32_file);
+    parts_edit("invalid_channel_prans32_as_prans", "INVALID_CHANNEL",
+               "a codec 2 channel relabelled codec 1: its sizes do not add up with codec 1's 1080-byte header",
+               [&](Parts& p) { put32(p.sections[1].bytes, 0, 1); }, noisy32_file);
 
     nlohmann::ordered_json doc = {{"format_version", 1}, {"cases", cases}};
     const std::string text = doc.dump(1) + "\n";

@@ -74,7 +74,7 @@ def parse_channel_header(sec, M, bits):
     max_error = sec[26]
     reserved0 = sec[27]
     reserved1 = u32(sec, 28)
-    if codec not in (0, 1):
+    if codec not in (0, 1, 2):
         raise bad
     if flags != 0 or reserved0 != 0 or reserved1 != 0:
         raise bad
@@ -98,7 +98,7 @@ def parse_channel_header(sec, M, bits):
         raise bad
     if max_error > 15:
         raise bad
-    if max_error > 0 and codec != 1:
+    if max_error > 0 and codec not in (1, 2):
         raise bad
     cd = sec[data_off:]
     ch = dict(codec=codec, scale=scale, name=name, max_error=max_error, data=cd)
@@ -106,22 +106,25 @@ def parse_channel_header(sec, M, bits):
         if len(cd) != value_count * bits // 8:
             raise bad
     else:
-        if len(cd) < 1080:
+        # 5.4 (codec 1, 8 states) and 5.4.9 (codec 2, 32 states): the same
+        # header with more states, so the fields after them move.
+        n_states = 8 if codec == 1 else 32
+        head = 1040 + 4 * n_states + 8
+        if len(cd) < head:
             raise bad
         freqs = [[u16(cd, (c * 32 + t) * 2) for t in range(32)] for c in range(16)]
         stream_bytes = u64(cd, 1024)
         extra_bytes = u64(cd, 1032)
-        states = [u32(cd, 1040 + 4 * s) for s in range(8)]
-        length_mul = u32(cd, 1072)
-        length_shift = cd[1076]
-        if any(cd[1077:1080]):
+        states = [u32(cd, 1040 + 4 * s) for s in range(n_states)]
+        length_mul = u32(cd, 1040 + 4 * n_states)
+        length_shift = cd[1044 + 4 * n_states]
+        if any(cd[1045 + 4 * n_states:head]):
             raise bad
         if stream_bytes % 2 != 0:
             raise bad
-        if len(cd) != 1080 + stream_bytes + extra_bytes:
+        if len(cd) != head + stream_bytes + extra_bytes:
             raise bad
-        if any(s < (1 << 16) for s in states):
-            raise bad
+        # (a state below 2^16 is CORRUPT_STREAM, check 14: see decode_prans)
         if length_mul == 0:
             if length_shift != 0:
                 raise bad
@@ -131,7 +134,7 @@ def parse_channel_header(sec, M, bits):
             if not (1 <= length_shift <= 52):
                 raise bad
         ch.update(freqs=freqs, stream_bytes=stream_bytes, extra_bytes=extra_bytes, states=states,
-                  length_mul=length_mul, length_shift=length_shift)
+                  length_mul=length_mul, length_shift=length_shift, head=head)
     return ch
 
 
@@ -180,13 +183,17 @@ def decode_prans(ch, cells, M, bits):
 
     stream_bytes = ch['stream_bytes']
     extra_bytes = ch['extra_bytes']
-    stream = cd[1080:1080 + stream_bytes]
-    extra = cd[1080 + stream_bytes:1080 + stream_bytes + extra_bytes]
+    head = ch['head']
+    stream = cd[head:head + stream_bytes]
+    extra = cd[head + stream_bytes:head + stream_bytes + extra_bytes]
     n_words = stream_bytes // 2
     word_pos = 0
     bit_pos = 0
     extra_bits_total = extra_bytes * 8
     x = list(ch['states'])
+    if any(s < (1 << 16) for s in x):
+        raise corrupt
+    n_states = len(x)
     lm = ch['length_mul']
     ls = ch['length_shift']
     delta = ch['max_error']
@@ -221,7 +228,7 @@ def decode_prans(ch, cells, M, bits):
             tbl = lut[ctx]
             if tbl is None:
                 raise corrupt
-            si = k & 7
+            si = k % n_states
             xs = x[si]
             slot = xs & 4095
             token = tbl[slot]

@@ -64,6 +64,18 @@
 #define LUCENT_LUT_SSE2 1
 #endif
 
+// GCC and Clang on x86-64 also build AVX2 versions of the PRANS decoder's
+// passes (the token loop of codec 2; the length codes, contexts, deficits
+// and codes of both codecs), used where the CPU has AVX2 (checked once at
+// run time); the rest stays at the compiler's baseline. They compute the
+// same values as the baseline code. Define LUCENT_LUT_NO_AVX2 to leave them
+// out.
+#if !defined(LUCENT_LUT_NO_AVX2) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>  // compiler-provided
+#define LUCENT_LUT_AVX2 1
+#define LUCENT_LUT_TARGET_AVX2 __attribute__((target("avx2")))
+#endif
+
 namespace lucent {
 
 // The file format version this reader implements (format/SPEC.md, revision
@@ -90,7 +102,8 @@ constexpr uint32_t lut_section_lights = 0x80000001u;
 constexpr uint32_t lut_section_optional_bit = 0x80000000u;  // readers skip unknown kinds with this bit
 
 constexpr uint32_t lut_codec_raw = 0;
-constexpr uint32_t lut_codec_prans = 1;
+constexpr uint32_t lut_codec_prans = 1;    // 8 interleaved rANS states
+constexpr uint32_t lut_codec_prans32 = 2;  // the same codec with 32 states (SPEC.md 5.4.9), for vector decoders
 
 constexpr uint8_t lut_endpoints_surface = 0;
 constexpr uint8_t lut_endpoints_centre = 1;
@@ -101,16 +114,22 @@ constexpr uint32_t prans_tokens = 32;
 constexpr uint32_t prans_prob_bits = 12;
 constexpr uint32_t prans_prob_total = 1u << prans_prob_bits;
 constexpr uint32_t prans_state_low = 1u << 16;  // decoder states live in [2^16, 2^32)
-constexpr uint32_t prans_states = 8;             // interleaved: entry k uses state k mod 8
+constexpr uint32_t prans_max_states = 32;        // interleaved: entry k uses state k mod the codec's count
 constexpr uint32_t prans_max_freq = prans_prob_total - 1;  // so an entry fits 12 bits
 constexpr uint32_t prans_max_length_mul = (1u << 26) - 1;
 constexpr uint32_t prans_max_length_shift = 52;
 constexpr uint32_t lut_max_code_error = 15;  // near-lossless: decoded codes within this of the original
 // The codec header: frequency tables (u16), stream bytes (u64), extra bytes
-// (u64), the eight states (u32), the length multiplier (u32), the length
+// (u64), the states (u32 each), the length multiplier (u32), the length
 // shift (u8) and 3 reserved bytes.
 constexpr size_t prans_freq_bytes = prans_contexts * prans_tokens * 2;
-constexpr size_t prans_fixed_bytes = prans_freq_bytes + 16 + 4 * prans_states + 8;
+
+constexpr bool lut_codec_is_prans(uint32_t codec) { return codec == lut_codec_prans || codec == lut_codec_prans32; }
+// The interleaved states of a PRANS codec: 8 (codec 1) or 32 (codec 2).
+constexpr uint32_t prans_state_count(uint32_t codec) { return codec == lut_codec_prans32 ? 32u : 8u; }
+// The bytes of the codec header before the word stream: 1080 (8 states) or
+// 1176 (32 states).
+constexpr size_t prans_header_bytes(uint32_t states) { return prans_freq_bytes + 16 + 4 * size_t(states) + 8; }
 
 // The one result type of the runtime. The names returned by lut_result_name()
 // are the spec's error names (SPEC.md, "Errors"), in the order a reader
@@ -294,18 +313,22 @@ inline int32_t prans_predict(const int32_t* cur, const int32_t* prev, uint32_t i
 
 struct PransParams {
     uint64_t stream_bytes = 0, extra_bytes = 0;
-    uint32_t state[prans_states] = {};
+    uint32_t state_count = 8;  // 8 or 32
+    uint32_t state[prans_max_states] = {};
     uint32_t length_mul = 0, length_shift = 0;
 };
 
-inline PransParams prans_params(const uint8_t* data) {
+// The header fields of a PRANS channel's data of `codec` (at least
+// prans_header_bytes() bytes, checked by the caller).
+inline PransParams prans_params(const uint8_t* data, uint32_t codec) {
     const uint8_t* q = data + prans_freq_bytes;
     PransParams p;
+    p.state_count = prans_state_count(codec);
     p.stream_bytes = load_u64(q);
     p.extra_bytes = load_u64(q + 8);
-    for (uint32_t k = 0; k < prans_states; ++k) p.state[k] = load_u32(q + 16 + 4 * k);
-    p.length_mul = load_u32(q + 16 + 4 * prans_states);
-    p.length_shift = q[20 + 4 * prans_states];
+    for (uint32_t k = 0; k < p.state_count; ++k) p.state[k] = load_u32(q + 16 + 4 * k);
+    p.length_mul = load_u32(q + 16 + 4 * p.state_count);
+    p.length_shift = q[20 + 4 * p.state_count];
     return p;
 }
 
@@ -470,7 +493,7 @@ inline LutResult parse(const void* data, size_t size, LutView& out) {
         const uint32_t name_bytes = load_u16(c + 24);
         const uint32_t max_error = c[26];
         const uint32_t ch_reserved = uint32_t(c[27]) | load_u32(c + 28);
-        if (ch_flags != 0 || max_error > lut_max_code_error || (max_error != 0 && ch.codec != lut_codec_prans) ||
+        if (ch_flags != 0 || max_error > lut_max_code_error || (max_error != 0 && !lut_codec_is_prans(ch.codec)) ||
             ch_reserved != 0 || value_count != values ||
             !finite_f64(ch.scale) || negative_f64(ch.scale) || name_bytes > 255)
             return LutResult::invalid_channel;
@@ -487,15 +510,16 @@ inline LutResult parse(const void* data, size_t size, LutView& out) {
         if (ch.codec == lut_codec_raw) {
             if (ch.data_bytes / code_bytes != values || ch.data_bytes % code_bytes != 0)
                 return LutResult::invalid_channel;
-        } else if (ch.codec == lut_codec_prans) {
-            if (ch.data_bytes < prans_fixed_bytes) return LutResult::invalid_channel;
-            const PransParams prm = prans_params(ch.data);
-            const uint8_t* q = ch.data + prans_fixed_bytes - 3;
+        } else if (lut_codec_is_prans(ch.codec)) {
+            const size_t fixed_bytes = prans_header_bytes(prans_state_count(ch.codec));
+            if (ch.data_bytes < fixed_bytes) return LutResult::invalid_channel;
+            const PransParams prm = prans_params(ch.data, ch.codec);
+            const uint8_t* q = ch.data + fixed_bytes - 3;
             const bool reserved_zero = q[0] == 0 && q[1] == 0 && q[2] == 0;
             const bool length_ok = prm.length_mul == 0 ? prm.length_shift == 0
                                                        : (prm.length_mul <= prans_max_length_mul && prm.length_shift >= 1 &&
                                                           prm.length_shift <= prans_max_length_shift);
-            const uint64_t rest = ch.data_bytes - prans_fixed_bytes;
+            const uint64_t rest = ch.data_bytes - fixed_bytes;
             if (prm.stream_bytes > rest || prm.extra_bytes != rest - prm.stream_bytes || prm.stream_bytes % 2 != 0 ||
                 !reserved_zero || !length_ok)
                 return LutResult::invalid_channel;
@@ -545,6 +569,11 @@ struct LutCell {
     // every platform.
     std::array<double, 3> point{};
 };
+
+class Lut;
+namespace lut_detail {
+inline LutResult decode(const LutView& view, Lut& out, const LutLimits& limits, bool use_avx2);
+}
 
 class Lut {
 public:
@@ -649,7 +678,7 @@ public:
     }
 
 private:
-    friend LutResult lut_decode(const LutView& view, Lut& out, const LutLimits& limits);
+    friend LutResult lut_detail::decode(const LutView& view, Lut& out, const LutLimits& limits, bool use_avx2);
     // The voxel coordinates of p, which may lie up to `margin` voxels
     // outside the grid; false for a point further out or not finite.
     bool grid_voxel(const std::array<double, 3>& p, uint32_t margin, std::array<int64_t, 3>& v) const {
@@ -763,6 +792,178 @@ inline void prans_length_column(const PransLengthColumn& lc, uint32_t j, int32_t
     for (; i <= j; ++i) len[i] = lc.code(i);
 }
 
+#if LUCENT_LUT_AVX2
+// True where the CPU runs AVX2 code (asked once).
+inline bool prans_cpu_has_avx2() {
+    static const bool has = __builtin_cpu_supports("avx2") != 0;
+    return has;
+}
+
+// prans_length_column() four chords at a time: the same operations as
+// code4(), so the same values.
+LUCENT_LUT_TARGET_AVX2 inline void prans_length_column_avx2(const PransLengthColumn& lc, uint32_t j, int32_t* len) {
+    if (!lc.on) {
+        std::fill(len, len + j + 1, 0);
+        return;
+    }
+    uint32_t i = 0;
+    {
+        const __m256d vx = _mm256_set1_pd(lc.qx), vy = _mm256_set1_pd(lc.qy), vz = _mm256_set1_pd(lc.qz);
+        const __m256d mul = _mm256_set1_pd(lc.mul), half = _mm256_set1_pd(lc.half), inv = _mm256_set1_pd(lc.inv),
+                      top = _mm256_set1_pd(lc.top);
+        for (; i + 4 <= j + 1; i += 4) {
+            const __m256d dx = _mm256_sub_pd(_mm256_loadu_pd(lc.px + i), vx);
+            const __m256d dy = _mm256_sub_pd(_mm256_loadu_pd(lc.py + i), vy);
+            const __m256d dz = _mm256_sub_pd(_mm256_loadu_pd(lc.pz + i), vz);
+            const __m256d n = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+            const __m256d root = _mm256_round_pd(_mm256_sqrt_pd(n), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
+            const __m256d c = _mm256_min_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(root, mul), half), inv), top);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(len + i), _mm256_cvttpd_epi32(c));
+        }
+    }
+    for (; i <= j; ++i) len[i] = lc.code(i);
+}
+
+// For each 8-bit mask of lanes that take a word, the index among the
+// loaded words of each lane's word: lane l takes word popcount(mask & ((1 <<
+// l) - 1)), so the words go to the lanes in lane (entry) order.
+struct PransWordSpread {
+    alignas(32) int32_t lane[256][8];
+    PransWordSpread() {
+        for (uint32_t m = 0; m < 256; ++m) {
+            int32_t next = 0;
+            for (uint32_t l = 0; l < 8; ++l) lane[m][l] = (m >> l) & 1 ? next++ : 0;
+        }
+    }
+};
+inline const PransWordSpread& prans_word_spread() {
+    static const PransWordSpread spread;
+    return spread;
+}
+
+// Eight consecutive entries of codec 2, k .. k + 7 with k a multiple of 8,
+// states s (lane l is state (k + l) mod 32): prans_step() in eight lanes.
+// The lanes that need a word take the next words in lane order, which is
+// the spec's entry order; w must have 16 readable bytes. Returns the table
+// words.
+LUCENT_LUT_TARGET_AVX2 LUCENT_LUT_INLINE inline __m256i prans_step8_avx2(__m256i& s, const uint8_t*& w, const uint32_t* entries,
+                                                                     const uint16_t* row, const PransWordSpread& spread) {
+    const __m256i slot_mask = _mm256_set1_epi32(int32_t(prans_prob_total - 1));
+    const __m256i first = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row)));
+    const __m256i e = _mm256_i32gather_epi32(reinterpret_cast<const int*>(entries),
+                                             _mm256_add_epi32(first, _mm256_and_si256(s, slot_mask)), 4);
+    const __m256i bias = _mm256_and_si256(_mm256_srli_epi32(e, 8), slot_mask);
+    __m256i x = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(e, 20), _mm256_srli_epi32(s, int(prans_prob_bits))), bias);
+    const __m256i need = _mm256_cmpeq_epi32(_mm256_srli_epi32(x, 16), _mm256_setzero_si256());
+    const uint32_t mask = uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(need)));
+    const __m256i words = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(w)));
+    const __m256i mine = _mm256_permutevar8x32_epi32(words, _mm256_load_si256(reinterpret_cast<const __m256i*>(spread.lane[mask])));
+    x = _mm256_blendv_epi8(x, _mm256_or_si256(_mm256_slli_epi32(x, 16), mine), need);
+    w += 2 * uint32_t(__builtin_popcount(mask));
+    s = x;
+    return e;
+}
+
+// Codec 2's unchecked token loop: `blocks` blocks of 32 entries, the first
+// at a multiple of 32 of k (so the state of entry i is x[i mod 32]); the
+// tokens' bytes (the low bytes of the table words) into tok. The caller
+// guarantees two stream bytes per entry are left.
+LUCENT_LUT_TARGET_AVX2 inline void prans_tokens32_avx2(uint32_t* x, const uint8_t*& words, const uint32_t* entries,
+                                                       const uint16_t* row, uint8_t* tok, uint32_t blocks) {
+    const PransWordSpread& spread = prans_word_spread();
+    __m256i s0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(x));
+    __m256i s1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(x + 8));
+    __m256i s2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(x + 16));
+    __m256i s3 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(x + 24));
+    const uint8_t* w = words;
+    const __m256i low_byte = _mm256_set1_epi32(0xFF);
+    // The packs interleave the four vectors' bytes by 32-bit group; this
+    // puts the groups back in entry order.
+    const __m256i order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+    for (uint32_t b = 0; b < blocks; ++b, row += 32, tok += 32) {
+        const __m256i e0 = _mm256_and_si256(prans_step8_avx2(s0, w, entries, row, spread), low_byte);
+        const __m256i e1 = _mm256_and_si256(prans_step8_avx2(s1, w, entries, row + 8, spread), low_byte);
+        const __m256i e2 = _mm256_and_si256(prans_step8_avx2(s2, w, entries, row + 16, spread), low_byte);
+        const __m256i e3 = _mm256_and_si256(prans_step8_avx2(s3, w, entries, row + 24, spread), low_byte);
+        const __m256i bytes = _mm256_packus_epi16(_mm256_packus_epi32(e0, e1), _mm256_packus_epi32(e2, e3));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(tok), _mm256_permutevar8x32_epi32(bytes, order));
+    }
+    words = w;
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x), s0);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x + 8), s1);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x + 16), s2);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x + 24), s3);
+}
+#endif
+
+#if LUCENT_LUT_AVX2
+// prans_context_rows() eight entries at a time (1 <= i, i + 8 < j), the
+// same arithmetic as prans_context4().
+LUCENT_LUT_TARGET_AVX2 inline void prans_context_rows_avx2(const int32_t* prev, uint32_t j, uint16_t* row) {
+    uint32_t i = 1;
+    const __m256i cap = _mm256_set1_epi32(0x7FFF), zero = _mm256_setzero_si256(), bias = _mm256_set1_epi32(126);
+    for (; i + 8 + 1 <= j; i += 8) {
+        const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(prev + i));
+        const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(prev + i - 1));
+        const __m256i d = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(prev + i + 1));
+        // The deficits of a decoded column are within +-2^16: no overflow.
+        const __m256i g = _mm256_min_epi32(_mm256_add_epi32(_mm256_abs_epi32(_mm256_sub_epi32(b, c)),
+                                                            _mm256_abs_epi32(_mm256_sub_epi32(d, b))), cap);
+        const __m256i expo = _mm256_srli_epi32(_mm256_castps_si256(_mm256_cvtepi32_ps(g)), 23);
+        const __m256i ctx = _mm256_andnot_si256(_mm256_cmpeq_epi32(g, zero), _mm256_sub_epi32(expo, bias));
+        const __m256i first = _mm256_slli_epi32(ctx, int(prans_prob_bits));  // below 2^16
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(row + i),
+                         _mm_packus_epi32(_mm256_castsi256_si128(first), _mm256_extracti128_si256(first, 1)));
+    }
+    for (; i + 1 < j; ++i)
+        row[i] = uint16_t(prans_activity_context(prev[i], prev[i - 1], prev[i + 1]) << prans_prob_bits);
+}
+
+LUCENT_LUT_TARGET_AVX2 LUCENT_LUT_INLINE inline void prans_store8_avx2(uint8_t* dst, __m256i code) {
+    const __m128i w = _mm_packs_epi32(_mm256_castsi256_si128(code), _mm256_extracti128_si256(code, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(dst), _mm_packus_epi16(w, w));
+}
+LUCENT_LUT_TARGET_AVX2 LUCENT_LUT_INLINE inline void prans_store8_avx2(uint16_t* dst, __m256i code) {
+    const __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(code), _mm256_extracti128_si256(code, 1));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), w);
+}
+
+// The lossless deficits and codes of entries 0 .. 8 blocks - 1 of a column
+// (none the diagonal), eight at a time: residuals from the token bytes
+// (byte - 8), or from resid where escape[b] says block b has a token with
+// extra bits (the caller has filled resid for the whole block); then the
+// running sum, cur = prev + sum, code = len - cur, stored as T. Returns the
+// running sum after the last entry in run and ORs every code and max_code -
+// code into range, as the scalar finish does.
+template <class T>
+LUCENT_LUT_TARGET_AVX2 inline void prans_finish_avx2(const uint8_t* tok, const int32_t* resid, const uint8_t* escape,
+                                                     const int32_t* len, const int32_t* prev, int32_t* cur, T* col,
+                                                     uint32_t blocks, uint32_t max_code, uint32_t& run, uint32_t& range) {
+    const __m256i eight = _mm256_set1_epi32(8), top = _mm256_set1_epi32(int32_t(max_code)), last = _mm256_set1_epi32(7);
+    __m256i vrun = _mm256_setzero_si256(), vrange = _mm256_setzero_si256();
+    for (uint32_t b = 0, at = 0; b < blocks; ++b, at += 8) {
+        __m256i r = escape[b] ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(resid + at))
+                              : _mm256_sub_epi32(_mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(tok + at))), eight);
+        // Prefix sum: within each 128-bit half, then the low half's total
+        // into the high half, then the sum so far.
+        r = _mm256_add_epi32(r, _mm256_slli_si256(r, 4));
+        r = _mm256_add_epi32(r, _mm256_slli_si256(r, 8));
+        r = _mm256_add_epi32(r, _mm256_permute2x128_si256(_mm256_shuffle_epi32(r, 0xFF), _mm256_shuffle_epi32(r, 0xFF), 0x08));
+        r = _mm256_add_epi32(r, vrun);
+        vrun = _mm256_permutevar8x32_epi32(r, last);
+        const __m256i c = _mm256_add_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(prev + at)), r);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(cur + at), c);
+        const __m256i code = _mm256_sub_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(len + at)), c);
+        vrange = _mm256_or_si256(vrange, _mm256_or_si256(code, _mm256_sub_epi32(top, code)));
+        prans_store8_avx2(col + at, code);
+    }
+    const __m128i r4 = _mm_or_si128(_mm256_castsi256_si128(vrange), _mm256_extracti128_si256(vrange, 1));
+    const __m128i r2 = _mm_or_si128(r4, _mm_shuffle_epi32(r4, 0x4E));
+    range |= uint32_t(_mm_cvtsi128_si32(_mm_or_si128(r2, _mm_shuffle_epi32(r2, 0xB1))));
+    run = uint32_t(_mm256_cvtsi256_si32(vrun));
+}
+#endif
+
 #if LUCENT_LUT_SSE2
 // Four int32 codes, each within [0, 2^bits) once checked, stored as T.
 inline void prans_store4(uint8_t* dst, __m128i code) {
@@ -844,27 +1045,56 @@ LUCENT_LUT_INLINE inline uint32_t prans_step(uint32_t& s, const uint8_t*& w, con
     return e;
 }
 
+// `blocks` blocks of eight entries of the unchecked loop, with the eight
+// states g[0..7] (in order) and the word pointer in locals (registers:
+// nothing stored can alias them).
+LUCENT_LUT_INLINE inline void prans_blocks8(uint32_t* g, const uint8_t*& words, const uint32_t* entries, const uint16_t* r,
+                                            uint8_t* t, uint32_t blocks) {
+    const uint8_t* w = words;
+    uint32_t s0 = g[0], s1 = g[1], s2 = g[2], s3 = g[3], s4 = g[4], s5 = g[5], s6 = g[6], s7 = g[7];
+    for (uint32_t b = 0; b < blocks; ++b, r += 8, t += 8) {
+        t[0] = uint8_t(prans_step(s0, w, entries, r[0]));
+        t[1] = uint8_t(prans_step(s1, w, entries, r[1]));
+        t[2] = uint8_t(prans_step(s2, w, entries, r[2]));
+        t[3] = uint8_t(prans_step(s3, w, entries, r[3]));
+        t[4] = uint8_t(prans_step(s4, w, entries, r[4]));
+        t[5] = uint8_t(prans_step(s5, w, entries, r[5]));
+        t[6] = uint8_t(prans_step(s6, w, entries, r[6]));
+        t[7] = uint8_t(prans_step(s7, w, entries, r[7]));
+    }
+    g[0] = s0, g[1] = s1, g[2] = s2, g[3] = s3, g[4] = s4, g[5] = s5, g[6] = s6, g[7] = s7;
+    words = w;
+}
+
 // Decodes one PRANS channel of the cells `cells` (records of 12 bytes) into
 // out, packed_count(M) entries. Column by column, in passes: the contexts
 // and the length codes (independent per entry, vectorizable), the tokens
-// (eight interleaved rANS states, eight independent chains), the deficits
-// (a running sum down the column), then the codes.
+// (8 or 32 interleaved rANS states, as many independent chains), the
+// deficits (a running sum down the column), then the codes.
+//
+// codec is lut_codec_prans (8 states) or lut_codec_prans32 (32); avx2 lets
+// the AVX2 passes run (the caller has checked the CPU). Every path gives
+// the same result.
 template <class T>
-LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* cells, uint32_t cell_count,
-                       uint32_t bits, uint32_t max_error, T* out) {
+LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, uint32_t codec, const uint8_t* cells,
+                       uint32_t cell_count, uint32_t bits, uint32_t max_error, T* out, bool avx2) {
     std::vector<uint32_t> table;
     if (!prans_build_table(data, table)) return LutResult::corrupt_stream;
-    const PransParams prm = prans_params(data);
-    uint32_t x[prans_states];
-    for (uint32_t k = 0; k < prans_states; ++k) {
+    const PransParams prm = prans_params(data, codec);
+    const uint32_t states = prm.state_count;
+    uint32_t x[prans_max_states];
+    for (uint32_t k = 0; k < states; ++k) {
         x[k] = prm.state[k];
         if (x[k] < prans_state_low) return LutResult::corrupt_stream;
     }
-    const uint8_t* words = data + prans_fixed_bytes;
+#if !LUCENT_LUT_AVX2
+    (void)avx2;
+#endif
+    const uint8_t* words = data + prans_header_bytes(states);
     const uint8_t* const words_end = words + prm.stream_bytes;
     // The extra bits, copied with 8 zero bytes of padding so that any field
     // is one unaligned 64-bit read.
-    const uint64_t extra_bytes = data_bytes - prans_fixed_bytes - prm.stream_bytes;
+    const uint64_t extra_bytes = data_bytes - prans_header_bytes(states) - prm.stream_bytes;
     std::vector<uint8_t> extra_padded(size_t(extra_bytes) + 8, 0);
     if (extra_bytes) std::memcpy(extra_padded.data(), words_end, size_t(extra_bytes));
     const uint8_t* const extra = extra_padded.data();
@@ -884,6 +1114,7 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
     std::vector<int32_t> prev_v(n, 0), cur_v(n, 0), resid(n, 0), len(n, 0);
     std::vector<uint16_t> row(n, 0);  // per entry, its context's first slot in the decode table
     std::vector<uint8_t> tok(n, 0);
+    std::vector<uint8_t> escape(avx2 ? n / 8 + 1 : 0, 0);  // per block of eight: a token with extra bits
     const uint32_t* const entries = table.data();
     uint64_t k = 0;
 
@@ -962,16 +1193,26 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
         // In passes over the column. Contexts: the ends of the column by the
         // general rule, the rest in a loop without branches.
         row[0] = uint16_t(prans_context(prev, 0, j) << prans_prob_bits);
-        prans_context_rows(prev, j, row.data());
+#if LUCENT_LUT_AVX2
+        if (avx2)
+            prans_context_rows_avx2(prev, j, row.data());
+        else
+#endif
+            prans_context_rows(prev, j, row.data());
         if (j >= 2) row[j - 1] = uint16_t(prans_context(prev, j - 1, j) << prans_prob_bits);
         row[j] = 0;
-        prans_length_column(lengths, j, len.data());
+#if LUCENT_LUT_AVX2
+        if (avx2)
+            prans_length_column_avx2(lengths, j, len.data());
+        else
+#endif
+            prans_length_column(lengths, j, len.data());
 
         // Tokens, their bytes into tok.
         uint32_t i = 0;
         if (checked) {
             for (; i <= j; ++i, ++k) {
-                uint32_t& s = x[k % prans_states];
+                uint32_t& s = x[k % states];
                 const uint32_t e = prans_advance(s, entries, row[i]);
                 if (s < prans_state_low) {
                     if (words == words_end) return LutResult::corrupt_stream;
@@ -981,27 +1222,28 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
                 tok[i] = uint8_t(e);
             }
         } else {
-            // Up to a multiple of 8 one by one, then blocks of 8 with the
-            // states and the word pointer in locals (registers: nothing
-            // stored can alias them).
-            for (; i <= j && k % prans_states != 0; ++i, ++k) tok[i] = uint8_t(prans_step(x[k % prans_states], words, entries, row[i]));
-            const uint8_t* w = words;
-            uint32_t s0 = x[0], s1 = x[1], s2 = x[2], s3 = x[3], s4 = x[4], s5 = x[5], s6 = x[6], s7 = x[7];
-            for (; i + prans_states <= j + 1; i += prans_states, k += prans_states) {
-                const uint16_t* r = row.data() + i;
-                uint8_t* t = tok.data() + i;
-                t[0] = uint8_t(prans_step(s0, w, entries, r[0]));
-                t[1] = uint8_t(prans_step(s1, w, entries, r[1]));
-                t[2] = uint8_t(prans_step(s2, w, entries, r[2]));
-                t[3] = uint8_t(prans_step(s3, w, entries, r[3]));
-                t[4] = uint8_t(prans_step(s4, w, entries, r[4]));
-                t[5] = uint8_t(prans_step(s5, w, entries, r[5]));
-                t[6] = uint8_t(prans_step(s6, w, entries, r[6]));
-                t[7] = uint8_t(prans_step(s7, w, entries, r[7]));
+            // Up to a multiple of 8 (of 32 for the AVX2 loop) one by one,
+            // then blocks, then the rest one by one.
+            const uint32_t align = avx2 && states == 32 ? 32 : 8;
+            for (; i <= j && k % align != 0; ++i, ++k) tok[i] = uint8_t(prans_step(x[k % states], words, entries, row[i]));
+#if LUCENT_LUT_AVX2
+            if (align == 32 && i + 32 <= j + 1) {
+                const uint32_t blocks = (j + 1 - i) / 32;
+                prans_tokens32_avx2(x, words, entries, row.data() + i, tok.data() + i, blocks);
+                i += 32 * blocks;
+                k += 32 * uint64_t(blocks);
             }
-            x[0] = s0, x[1] = s1, x[2] = s2, x[3] = s3, x[4] = s4, x[5] = s5, x[6] = s6, x[7] = s7;
-            words = w;
-            for (; i <= j; ++i, ++k) tok[i] = uint8_t(prans_step(x[k % prans_states], words, entries, row[i]));
+#endif
+            if (states == 8) {
+                const uint32_t blocks = (j + 1 - i) / 8;
+                prans_blocks8(x, words, entries, row.data() + i, tok.data() + i, blocks);
+                i += 8 * blocks;
+                k += 8 * uint64_t(blocks);
+            } else {
+                for (; i + 8 <= j + 1; i += 8, k += 8)
+                    prans_blocks8(x + k % states, words, entries, row.data() + i, tok.data() + i, 1);
+            }
+            for (; i <= j; ++i, ++k) tok[i] = uint8_t(prans_step(x[k % states], words, entries, row[i]));
         }
 
         if (max_error > 0) {
@@ -1026,8 +1268,33 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
         // entries at a time (the diagonal excluded); a block with a token
         // that has extra bits takes them one entry at a time.
         uint32_t i2 = 0;
+        bool vector_done = false;
+#if LUCENT_LUT_AVX2
+        if (avx2) {
+            // The blocks of eight below the diagonal: those with a token
+            // that has extra bits take them first (in entry order, before
+            // the rest of the column's).
+            const uint32_t blocks = j / 8;
+            for (uint32_t b = 0; b < blocks; ++b) {
+                uint64_t bytes;
+                std::memcpy(&bytes, tok.data() + 8 * b, 8);
+                uint64_t high = bytes & 0xF0F0F0F0F0F0F0F0ull;  // a byte of 16 or more: a token with extra bits
+                escape[b] = high != 0;
+                if (high == 0) continue;
+                for (uint32_t e = 8 * b; e < 8 * b + 8; ++e) resid[e] = int32_t(tok[e]) - 8;
+                while (high != 0) {  // in entry order, as the extra bits are
+                    const uint32_t byte = uint32_t(__builtin_ctzll(high)) / 8;
+                    if (!escaped(8 * b + byte)) return LutResult::corrupt_stream;
+                    high &= ~(uint64_t(0xFF) << (8 * byte));
+                }
+            }
+            prans_finish_avx2(tok.data(), resid.data(), escape.data(), len.data(), prev, cur, col, blocks, max_code, run, range);
+            i2 = 8 * blocks;
+            vector_done = true;
+        }
+#endif
 #if LUCENT_LUT_SSE2
-        {
+        if (!vector_done) {
             const __m128i high = _mm_set1_epi8(int8_t(0xF0)), zero = _mm_setzero_si128(), eight = _mm_set1_epi32(8);
             for (; i2 + 16 <= j; i2 += 16) {
                 const __m128i t = _mm_loadu_si128(reinterpret_cast<const __m128i*>(tok.data() + i2));
@@ -1059,17 +1326,16 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, const uint8_t* 
     }
     // Exactly every word and every extra bit used (the last byte padded with
     // zero bits), and every state back at the encoder's initial value.
-    for (uint32_t s = 0; s < prans_states; ++s)
+    for (uint32_t s = 0; s < states; ++s)
         if (x[s] != prans_state_low) return LutResult::corrupt_stream;
     if (words != words_end || extra_bits - extra_pos >= 8) return LutResult::corrupt_stream;
     if ((extra_pos & 7) != 0 && (extra[extra_pos >> 3] >> (extra_pos & 7)) != 0) return LutResult::corrupt_stream;
     return LutResult::ok;
 }
 
-}  // namespace lut_detail
-
-inline LutResult lut_decode(const LutView& view, Lut& out, const LutLimits& limits = {}) {
-    using namespace lut_detail;
+// lut_decode(); use_avx2 = false keeps the decoder off its AVX2 passes (the
+// tests compare both).
+inline LutResult decode(const LutView& view, Lut& out, const LutLimits& limits, bool use_avx2) {
     out = Lut{};
     if (view.format_version != lut_format_version_1 || view.cells == nullptr || view.channel_count == 0 ||
         view.channels.size() != view.channel_count || (view.bits != 8 && view.bits != 16) || view.cell_count == 0 ||
@@ -1110,6 +1376,12 @@ inline LutResult lut_decode(const LutView& view, Lut& out, const LutLimits& limi
             if (lut.by_voxel_[i].first == lut.by_voxel_[i - 1].first) return LutResult::invalid_cells;
 
         const size_t n = size_t(values);
+#if LUCENT_LUT_AVX2
+        const bool avx2 = use_avx2 && prans_cpu_has_avx2();
+#else
+        const bool avx2 = false;
+        (void)use_avx2;
+#endif
         for (const LutChannelView& ch : view.channels) {
             LutResult r = LutResult::ok;
             if (view.bits == 8) {
@@ -1117,14 +1389,16 @@ inline LutResult lut_decode(const LutView& view, Lut& out, const LutLimits& limi
                 if (ch.codec == lut_codec_raw)
                     std::memcpy(codes.get(), ch.data, n);
                 else
-                    r = prans_decode<uint8_t>(ch.data, ch.data_bytes, view.cells, view.cell_count, 8, ch.max_error, codes.get());
+                    r = prans_decode<uint8_t>(ch.data, ch.data_bytes, ch.codec, view.cells, view.cell_count, 8, ch.max_error,
+                                             codes.get(), avx2);
                 lut.codes8_.push_back(std::move(codes));
             } else {
                 std::unique_ptr<uint16_t[]> codes(new uint16_t[n]);
                 if (ch.codec == lut_codec_raw)
                     for (size_t k = 0; k < n; ++k) codes[k] = load_u16(ch.data + 2 * k);
                 else
-                    r = prans_decode<uint16_t>(ch.data, ch.data_bytes, view.cells, view.cell_count, 16, ch.max_error, codes.get());
+                    r = prans_decode<uint16_t>(ch.data, ch.data_bytes, ch.codec, view.cells, view.cell_count, 16, ch.max_error,
+                                              codes.get(), avx2);
                 lut.codes16_.push_back(std::move(codes));
             }
             if (r != LutResult::ok) return r;
@@ -1138,6 +1412,12 @@ inline LutResult lut_decode(const LutView& view, Lut& out, const LutLimits& limi
     }
     out = std::move(lut);
     return LutResult::ok;
+}
+
+}  // namespace lut_detail
+
+inline LutResult lut_decode(const LutView& view, Lut& out, const LutLimits& limits = {}) {
+    return lut_detail::decode(view, out, limits, true);
 }
 
 // lut_parse() then lut_decode().

@@ -20,8 +20,9 @@
 namespace lucent {
 
 enum class LutCodec : uint32_t {
-    raw = 0,    // codes as they are, little-endian
-    prans = 1,  // predicted from decoded neighbours, residuals rANS coded (lossless)
+    raw = 0,      // codes as they are, little-endian
+    prans = 1,    // predicted from decoded neighbours, residuals rANS coded, 8 interleaved states
+    prans32 = 2,  // the same with 32 states: about a tenth of a percent larger, decodes faster with AVX2
 };
 
 struct LutCellRecord {
@@ -75,11 +76,12 @@ LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& t
 LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
                     const std::vector<std::string>& names);
 
-// The .tlut bytes. max_error > 0 (prans only, at most lut_max_code_error)
-// is the near-lossless mode: every decoded code is within max_error of the
-// content's, and the table gets smaller. Throws Error(Status::usage) when
-// the content breaks the format's rules (counts, sizes, names).
-std::vector<uint8_t> encode_lut(const LutContent& content, LutCodec codec = LutCodec::prans, uint32_t max_error = 0);
+// The .tlut bytes. max_error > 0 (prans and prans32 only, at most
+// lut_max_code_error) is the near-lossless mode: every decoded code is
+// within max_error of the content's, and the table gets smaller. Throws
+// Error(Status::usage) when the content breaks the format's rules (counts,
+// sizes, names).
+std::vector<uint8_t> encode_lut(const LutContent& content, LutCodec codec = LutCodec::prans32, uint32_t max_error = 0);
 
 // Writes bytes to path through a temporary file renamed over it, so a
 // failed write never leaves a partial file. Throws Error(Status::io).
@@ -96,6 +98,7 @@ std::vector<uint8_t> read_file_bytes(const std::string& path, uint64_t max_bytes
 
 // The bytes of one channel's PRANS data (the codec part of its section),
 // exposed for the benchmark and the tests.
-std::vector<uint8_t> prans_encode(const LutContent& content, size_t channel, uint32_t max_error = 0);
+std::vector<uint8_t> prans_encode(const LutContent& content, size_t channel, uint32_t max_error = 0,
+                                  LutCodec codec = LutCodec::prans32);
 
 }  // namespace lucent

@@ -960,7 +960,7 @@ LUCENT_LUT_TARGET_AVX2 inline void prans_finish_avx2(const uint8_t* tok, const i
     const __m128i r4 = _mm_or_si128(_mm256_castsi256_si128(vrange), _mm256_extracti128_si256(vrange, 1));
     const __m128i r2 = _mm_or_si128(r4, _mm_shuffle_epi32(r4, 0x4E));
     range |= uint32_t(_mm_cvtsi128_si32(_mm_or_si128(r2, _mm_shuffle_epi32(r2, 0xB1))));
-    run = uint32_t(_mm256_cvtsi256_si32(vrun));
+    run = uint32_t(_mm_cvtsi128_si32(_mm256_castsi256_si128(vrun)));  // (_mm256_cvtsi256_si32 needs GCC 11)
 }
 #endif
 
@@ -1269,6 +1269,7 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, uint32_t codec,
         // that has extra bits takes them one entry at a time.
         uint32_t i2 = 0;
         bool vector_done = false;
+        (void)vector_done;  // unused without SSE2
 #if LUCENT_LUT_AVX2
         if (avx2) {
             // The blocks of eight below the diagonal: those with a token

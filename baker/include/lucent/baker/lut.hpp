@@ -22,7 +22,7 @@ namespace lucent {
 enum class LutCodec : uint32_t {
     raw = 0,      // codes as they are, little-endian
     prans = 1,    // predicted from decoded neighbours, residuals rANS coded, 8 interleaved states
-    prans32 = 2,  // the same with 32 states: about a tenth of a percent larger, decodes faster with AVX2
+    prans32 = 2,  // the same with 32 states: 96 header bytes per channel more, decodes faster with AVX2
 };
 
 struct LutCellRecord {

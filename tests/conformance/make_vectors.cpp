@@ -187,6 +187,23 @@ int main(int argc, char** argv) {
         cases.push_back(c);
     };
 
+    // Near-lossless: the expected codes are the reconstruction, which only a
+    // decoder defines; lucent's is taken after checking that it stays within
+    // the stated error, so other readers must match it. One 8-bit channel.
+    auto near_lossless = [](const lucent::LutContent& base, lucent::LutCodec codec, uint32_t max_error,
+                            lucent::LutContent& recon) {
+        const Bytes file = lucent::encode_lut(base, codec, max_error);
+        lucent::Lut lut;
+        if (lucent::lut_load(file.data(), file.size(), lut) != lucent::LutResult::ok) std::abort();
+        recon = base;
+        for (size_t k = 0; k < recon.channels[0].codes8.size(); ++k) {
+            const uint8_t v = static_cast<const uint8_t*>(lut.codes(0))[k];
+            if (std::abs(int(v) - int(base.channels[0].codes8[k])) > int(max_error)) std::abort();
+            recon.channels[0].codes8[k] = v;
+        }
+        return file;
+    };
+
     // Valid vectors.
     const lucent::LutContent one = content(1, 1, 8, 1, false);
     write("valid_one_cell_raw8", lucent::encode_lut(one, lucent::LutCodec::raw), "OK", "M = 1, raw codec", expected(one));
@@ -207,19 +224,8 @@ int main(int argc, char** argv) {
     write("valid_prans16_three_channels", lucent::encode_lut(three, lucent::LutCodec::prans), "OK",
           "PRANS 16-bit, 3 channels, one all zero (scale 0)", expected(three));
     {
-        // Near-lossless: the expected codes are the reconstruction, which
-        // only a decoder defines; lucent's is taken after checking that it
-        // stays within the stated error, so other readers must match it.
-        const lucent::LutContent base = content(30, 1, 8, 9, true);
-        const Bytes file = lucent::encode_lut(base, lucent::LutCodec::prans, 2);
-        lucent::Lut lut;
-        if (lucent::lut_load(file.data(), file.size(), lut) != lucent::LutResult::ok) std::abort();
-        lucent::LutContent recon = base;
-        for (size_t k = 0; k < recon.channels[0].codes8.size(); ++k) {
-            const uint8_t v = static_cast<const uint8_t*>(lut.codes(0))[k];
-            if (std::abs(int(v) - int(base.channels[0].codes8[k])) > 2) std::abort();
-            recon.channels[0].codes8[k] = v;
-        }
+        lucent::LutContent recon;
+        const Bytes file = near_lossless(content(30, 1, 8, 9, true), lucent::LutCodec::prans, 2, recon);
         write("valid_prans8_near_lossless2", file, "OK", "near-lossless, maxError 2 (codes within 2 of the bake's)",
               expected(recon));
     }
@@ -244,19 +250,12 @@ int main(int argc, char** argv) {
                 const double cavity = ((i * 7 + j * 3) % 11 == 0) ? len : 0.0;  // some chords all in air
                 ch.codes8[lucent::packed_count(j) + i] = uint8_t(std::min(255.0, std::floor(len - cavity + 0.5)));
             }
-        const Bytes file = lucent::encode_lut(base, lucent::LutCodec::prans, 1);
+        lucent::LutContent recon;
+        const Bytes file = near_lossless(base, lucent::LutCodec::prans, 1, recon);
         // The length predictor must be on (lengthMul != 0) for this vector.
         lucent::LutView view;
         if (lucent::lut_parse(file.data(), file.size(), view) != lucent::LutResult::ok) std::abort();
         if (lucent::lut_detail::prans_params(view.channels[0].data, view.channels[0].codec).length_mul == 0) std::abort();
-        lucent::Lut lut;
-        if (lucent::lut_load(file.data(), file.size(), lut) != lucent::LutResult::ok) std::abort();
-        lucent::LutContent recon = base;
-        for (size_t k = 0; k < ch.codes8.size(); ++k) {
-            const uint8_t v = static_cast<const uint8_t*>(lut.codes(0))[k];
-            if (std::abs(int(v) - int(ch.codes8[k])) > 1) std::abort();
-            recon.channels[0].codes8[k] = v;
-        }
         write("valid_prans8_length_near_lossless1", file, "OK",
               "near-lossless, maxError 1, with length prediction and codes clamped at 0 and 255", expected(recon));
         write("valid_prans8_length_lossless", lucent::encode_lut(base, lucent::LutCodec::prans), "OK",
@@ -273,16 +272,8 @@ int main(int argc, char** argv) {
     write("valid_prans32_16bit_two_channels", lucent::encode_lut(two32, lucent::LutCodec::prans32), "OK",
           "codec 2, M = 70, 16 bits, 2 channels", expected(two32));
     {
-        const lucent::LutContent base = content(64, 1, 8, 13, true);
-        const Bytes file = lucent::encode_lut(base, lucent::LutCodec::prans32, 3);
-        lucent::Lut lut;
-        if (lucent::lut_load(file.data(), file.size(), lut) != lucent::LutResult::ok) std::abort();
-        lucent::LutContent recon = base;
-        for (size_t k = 0; k < recon.channels[0].codes8.size(); ++k) {
-            const uint8_t v = static_cast<const uint8_t*>(lut.codes(0))[k];
-            if (std::abs(int(v) - int(base.channels[0].codes8[k])) > 3) std::abort();
-            recon.channels[0].codes8[k] = v;
-        }
+        lucent::LutContent recon;
+        const Bytes file = near_lossless(content(64, 1, 8, 13, true), lucent::LutCodec::prans32, 3, recon);
         write("valid_prans32_near_lossless3", file, "OK", "codec 2, near-lossless, maxError 3", expected(recon));
     }
     {

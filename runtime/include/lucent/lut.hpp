@@ -31,6 +31,11 @@
 //                j, channel) and codes(channel) (the packed table, for a
 //                texture upload).
 //
+// Speed: the PRANS decoder has SSE2 passes where the compiler targets SSE2
+// and, with GCC or Clang on x86-64, AVX2 passes chosen at run time where the
+// CPU has AVX2 (codec 2, PRANS32, is built for them; define
+// LUCENT_LUT_NO_AVX2 to leave them out). Every path gives the same codes.
+//
 // Safety: every function accepts any bytes. Sizes and offsets are checked
 // with subtraction (never `offset + len > size`), all index math is 64-bit,
 // and a failure leaves the output empty. Errors are reported by LutResult,

@@ -185,25 +185,8 @@ void run(const Table& t, int runs) {
         lucent::lut_parse(file.data(), file.size(), view);
         for (const auto& ch : view.channels) channel_bytes += ch.section_bytes;
     }
-    std::vector<double> dec;
-    bool same = true;
-    for (int k = 0; k < runs; ++k) {
-        lucent::Lut lut;
-        t0 = Clock::now();
-        const lucent::LutResult r = lucent::lut_load(file.data(), file.size(), lut);
-        dec.push_back(seconds_since(t0));
-        if (r != lucent::LutResult::ok) {
-            std::printf("  decode failed: %s\n", lucent::lut_result_name(r));
-            same = false;
-            break;
-        }
-        if (k == 0)
-            for (size_t c = 0; c < t.lut.channels.size(); ++c)
-                same = same && (t.lut.bits == 8 ? std::memcmp(lut.codes(uint32_t(c)), t.lut.channels[c].codes8.data(),
-                                                              t.lut.channels[c].codes8.size()) == 0
-                                                : std::memcmp(lut.codes(uint32_t(c)), t.lut.channels[c].codes16.data(),
-                                                              t.lut.channels[c].codes16.size() * 2) == 0);
-    }
+    const double decode_s = decode_seconds(file, t.lut, runs, true);
+    bool same = decode_s > 0;
 
     // General compressors, channel by channel on the packed bytes.
     uint64_t zbytes = 0, dbytes = 0;
@@ -258,7 +241,7 @@ void run(const Table& t, int runs) {
     const double bpv = 8.0 * double(channel_bytes) / double(values);
     const double zbpv = 8.0 * double(zbytes) / double(values);
     const double dbpv = 8.0 * double(dbytes) / double(values);
-    const double mbs = raw_bytes / median(dec) / 1e6;
+    const double mbs = same ? raw_bytes / decode_s / 1e6 : 0.0;
     std::printf("%s\n  M = %u, %u channel(s), %u bits, %.1f M values, raw %.2f MB, file %.3f MB (%.1f%% cells and headers)%s\n",
                 t.name.c_str(), m, unsigned(t.lut.channels.size()), t.lut.bits, double(values) / 1e6, raw_bytes / 1e6,
                 double(file.size()) / 1e6, 100.0 * double(file.size() - channel_bytes) / double(file.size()),
@@ -312,7 +295,7 @@ void run(const Table& t, int runs) {
                     "lucent prans, each alone: %.3f MB\n",
                     z_interleaved / 1e6, z_concatenated / 1e6, zbytes / 1e6, channel_bytes / 1e6);
     std::printf("  ratios: size lucent/zstd-19 %.3f, lucent/libdeflate-12 %.3f; decode speed lucent/zstd %.2f\n",
-                bpv / zbpv, bpv / dbpv, median(zdec) / median(dec));
+                bpv / zbpv, bpv / dbpv, same ? median(zdec) / decode_s : 0.0);
     std::printf("  peak RSS so far %.0f MiB\n", peak_rss_mib());
     std::fflush(stdout);
 }

@@ -788,15 +788,6 @@ struct PransLengthColumn {
 #endif
 };
 
-// len[i] for i = 0..j.
-inline void prans_length_column(const PransLengthColumn& lc, uint32_t j, int32_t* len) {
-    uint32_t i = 0;
-#if LUCENT_LUT_SSE2
-    for (; i + 4 <= j + 1; i += 4) _mm_storeu_si128(reinterpret_cast<__m128i*>(len + i), lc.code4(i));
-#endif
-    for (; i <= j; ++i) len[i] = lc.code(i);
-}
-
 #if LUCENT_LUT_AVX2
 // True where the CPU runs AVX2 code (asked once).
 inline bool prans_cpu_has_avx2() {
@@ -811,20 +802,18 @@ LUCENT_LUT_TARGET_AVX2 inline void prans_length_column_avx2(const PransLengthCol
         std::fill(len, len + j + 1, 0);
         return;
     }
+    const __m256d vx = _mm256_set1_pd(lc.qx), vy = _mm256_set1_pd(lc.qy), vz = _mm256_set1_pd(lc.qz);
+    const __m256d mul = _mm256_set1_pd(lc.mul), half = _mm256_set1_pd(lc.half), inv = _mm256_set1_pd(lc.inv),
+                  top = _mm256_set1_pd(lc.top);
     uint32_t i = 0;
-    {
-        const __m256d vx = _mm256_set1_pd(lc.qx), vy = _mm256_set1_pd(lc.qy), vz = _mm256_set1_pd(lc.qz);
-        const __m256d mul = _mm256_set1_pd(lc.mul), half = _mm256_set1_pd(lc.half), inv = _mm256_set1_pd(lc.inv),
-                      top = _mm256_set1_pd(lc.top);
-        for (; i + 4 <= j + 1; i += 4) {
-            const __m256d dx = _mm256_sub_pd(_mm256_loadu_pd(lc.px + i), vx);
-            const __m256d dy = _mm256_sub_pd(_mm256_loadu_pd(lc.py + i), vy);
-            const __m256d dz = _mm256_sub_pd(_mm256_loadu_pd(lc.pz + i), vz);
-            const __m256d n = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
-            const __m256d root = _mm256_round_pd(_mm256_sqrt_pd(n), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
-            const __m256d c = _mm256_min_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(root, mul), half), inv), top);
-            _mm_storeu_si128(reinterpret_cast<__m128i*>(len + i), _mm256_cvttpd_epi32(c));
-        }
+    for (; i + 4 <= j + 1; i += 4) {
+        const __m256d dx = _mm256_sub_pd(_mm256_loadu_pd(lc.px + i), vx);
+        const __m256d dy = _mm256_sub_pd(_mm256_loadu_pd(lc.py + i), vy);
+        const __m256d dz = _mm256_sub_pd(_mm256_loadu_pd(lc.pz + i), vz);
+        const __m256d n = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+        const __m256d root = _mm256_round_pd(_mm256_sqrt_pd(n), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
+        const __m256d c = _mm256_min_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(root, mul), half), inv), top);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(len + i), _mm256_cvttpd_epi32(c));
     }
     for (; i <= j; ++i) len[i] = lc.code(i);
 }
@@ -1009,9 +998,29 @@ inline __m128i prans_context4(const int32_t* prev, uint32_t i) {
 }
 #endif
 
+// len[i] for i = 0..j; by the AVX2 pass where avx2 says so.
+inline void prans_length_column(const PransLengthColumn& lc, uint32_t j, int32_t* len, bool avx2) {
+#if LUCENT_LUT_AVX2
+    if (avx2) return prans_length_column_avx2(lc, j, len);
+#else
+    (void)avx2;
+#endif
+    uint32_t i = 0;
+#if LUCENT_LUT_SSE2
+    for (; i + 4 <= j + 1; i += 4) _mm_storeu_si128(reinterpret_cast<__m128i*>(len + i), lc.code4(i));
+#endif
+    for (; i <= j; ++i) len[i] = lc.code(i);
+}
+
 // The decode table row of entry i's context, ctx(i, j) * 4096 (below
-// 2^16), for 1 <= i <= j - 2, four at a time where SSE2 is there.
-inline void prans_context_rows(const int32_t* prev, uint32_t j, uint16_t* row) {
+// 2^16), for 1 <= i <= j - 2, four at a time where SSE2 is there (eight by
+// the AVX2 pass where avx2 says so).
+inline void prans_context_rows(const int32_t* prev, uint32_t j, uint16_t* row, bool avx2) {
+#if LUCENT_LUT_AVX2
+    if (avx2) return prans_context_rows_avx2(prev, j, row);
+#else
+    (void)avx2;
+#endif
     uint32_t i = 1;
 #if LUCENT_LUT_SSE2
     for (; i + 4 + 1 <= j; i += 4) {
@@ -1092,9 +1101,6 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, uint32_t codec,
         x[k] = prm.state[k];
         if (x[k] < prans_state_low) return LutResult::corrupt_stream;
     }
-#if !LUCENT_LUT_AVX2
-    (void)avx2;
-#endif
     const uint8_t* words = data + prans_header_bytes(states);
     const uint8_t* const words_end = words + prm.stream_bytes;
     // The extra bits, copied with 8 zero bytes of padding so that any field
@@ -1198,20 +1204,10 @@ LutResult prans_decode(const uint8_t* data, uint64_t data_bytes, uint32_t codec,
         // In passes over the column. Contexts: the ends of the column by the
         // general rule, the rest in a loop without branches.
         row[0] = uint16_t(prans_context(prev, 0, j) << prans_prob_bits);
-#if LUCENT_LUT_AVX2
-        if (avx2)
-            prans_context_rows_avx2(prev, j, row.data());
-        else
-#endif
-            prans_context_rows(prev, j, row.data());
+        prans_context_rows(prev, j, row.data(), avx2);
         if (j >= 2) row[j - 1] = uint16_t(prans_context(prev, j - 1, j) << prans_prob_bits);
         row[j] = 0;
-#if LUCENT_LUT_AVX2
-        if (avx2)
-            prans_length_column_avx2(lengths, j, len.data());
-        else
-#endif
-            prans_length_column(lengths, j, len.data());
+        prans_length_column(lengths, j, len.data(), avx2);
 
         // Tokens, their bytes into tok.
         uint32_t i = 0;

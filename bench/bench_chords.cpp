@@ -179,11 +179,16 @@ int main(int argc, char** argv) {
         const double top = r.cells.grid.origin[2] + r.cells.grid.dims[2] * r.cells.grid.voxel_size;
         std::vector<double> out(size_t(m) * media);
         std::vector<double> t_fast, t_embree;
+        // What the bake computes once per table, before its fans (timed on
+        // its own: the fans below are a sixteenth of the table's).
+        auto c0 = Clock::now();
+        const std::vector<float> clearances = tracer.end_clearances(points.data(), m);
+        const double t_clearances = seconds_since(c0);
         {
             // fan() runs on the calling thread: one thread, as Embree's device.
             for (int run = 0; run < runs; ++run) {
                 auto t0 = Clock::now();
-                for (uint32_t j : columns) tracer.fan(points[j], points.data(), j, false, out.data());
+                for (uint32_t j : columns) tracer.fan(points[j], points.data(), j, false, out.data(), clearances.data());
                 t_fast.push_back(seconds_since(t0));
                 std::vector<Hit> h;
                 t0 = Clock::now();
@@ -204,8 +209,9 @@ int main(int argc, char** argv) {
         const double t_ref = seconds_since(t0);
         const double fast = double(chords) / median(t_fast), emb = double(chords) / median(t_embree),
                      cg = double(ref_chords) / t_ref;
-        std::printf("%-12s %4u %6u %9llu | %9.3g %9.3g %9.3g | %7.2f %7.1f\n", sc.name, sc.resolution, m,
-                    static_cast<unsigned long long>(chords), fast, emb, cg, fast / emb, fast / cg);
+        std::printf("%-12s %4u %6u %9llu | %9.3g %9.3g %9.3g | %7.2f %7.1f   (end clearances of the %u cells: %.1f ms)\n",
+                    sc.name, sc.resolution, m, static_cast<unsigned long long>(chords), fast, emb, cg, fast / emb,
+                    fast / cg, m, 1e3 * t_clearances);
         std::fflush(stdout);
         }
 

@@ -489,6 +489,63 @@ TEST_CASE("exact chords do not depend on the mesh's scale or position (1e-6 to 1
     }
 }
 
+TEST_CASE("fans given their targets' end clearances give the same bits on every kind of endpoint", "[chords][extremes]") {
+    // The clearances only let the filter drop, early, the triangles at a
+    // chord's end (crossed at t = 1 exactly); a fan must not change. The box
+    // in box has faces tiled in unit squares: chords in a face's plane, ends
+    // on vertices shared by coplanar triangles.
+    Primitive boxes;
+    add_tiled_box(boxes, 0, 10, false);
+    add_tiled_box(boxes, 3, 7, true);
+    struct Case {
+        const char* name;
+        Scene scene;
+        uint32_t n;
+        CellPoints cell_points;
+        bool curved;  // crossings near the ends: overstated clearances show
+    };
+    std::vector<Case> cases;
+    cases.push_back({"box in box", scene_of_media({boxes}), 12, CellPoints::vertex, false});
+    cases.push_back({"torus", make_sample("torus"), 30, CellPoints::vertex, true});
+    cases.push_back({"bottle", make_sample("bottle"), 24, CellPoints::vertex, true});
+    cases.push_back({"bottle, nearest points", make_sample("bottle"), 24, CellPoints::nearest, false});
+    for (const Case& c : cases) {
+        CellsJob job;
+        job.resolution = c.n;
+        job.cell_points = c.cell_points;
+        const CellsResult r = run_to_cells(c.scene, job);
+        const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+        for (auto ep : {Endpoints::surface, Endpoints::centre}) {
+            std::vector<Vec3> points;
+            for (const Cell& cell : r.cells.cells) points.push_back(cell.endpoint(ep));
+            const std::vector<float> clearances = tracer.end_clearances(points.data(), points.size());
+            size_t positive = 0;
+            for (float x : clearances) positive += x > 0.0f;
+            const size_t m = points.size(), media = tracer.media();
+            std::vector<double> plain(m * media), cleared(m * media), inflated(m * media);
+            std::vector<float> too_far(clearances);
+            for (float& x : too_far) x *= 8.0f;
+            size_t differ = 0, differ_inflated = 0;
+            for (size_t j = 0; j < m; j += 13) {
+                tracer.fan(points[j], points.data(), m, false, plain.data());
+                tracer.fan(points[j], points.data(), m, false, cleared.data(), clearances.data());
+                tracer.fan(points[j], points.data(), m, false, inflated.data(), too_far.data());
+                for (size_t k = 0; k < m * media; ++k) {
+                    differ += plain[k] != cleared[k];
+                    differ_inflated += plain[k] != inflated[k];
+                }
+            }
+            CAPTURE(c.name, ep == Endpoints::surface ? "surface" : "centre", m, positive, differ_inflated);
+            CHECK(differ == 0);
+            // Most ends are mesh vertices or voxel centres, clear of other triangles.
+            CHECK(double(positive) > 0.5 * double(m));
+            // Clearances overstated eightfold drop real crossings on curved
+            // surfaces: the case can tell a wrong clearance from a right one.
+            if (c.curved) CHECK(differ_inflated > 0);
+        }
+    }
+}
+
 TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[chords]") {
     // On a CPU without AVX2 both tracers take the baseline; the case then
     // only checks that LUCENT_NO_AVX2 changes nothing.

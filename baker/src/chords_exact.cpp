@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 
 // x86-64 with GCC: an AVX2 build of the traversal, chosen at run time (the
 // rest of the library stays at the baseline instruction set). Clang does not
@@ -65,6 +66,7 @@ struct Lattice {
     }
 };
 
+// A triangle as the build makes it.
 struct Triangle {
     int32_t v[3][3];    // vertices, lattice
     int64_t n[3];       // (b - a) x (c - a), exact
@@ -74,10 +76,53 @@ struct Triangle {
     uint16_t medium;
 };
 
+// What the exact tests read of a triangle, one cache line: a traversal
+// reads it only for the chords its leaf's filter could not rule out.
+struct alignas(64) ExactTriangle {
+    int32_t v[3][3];  // vertices, lattice
+    uint16_t medium;
+    int64_t n[3];     // (b - a) x (c - a), exact; as doubles, exact below 2^53 or rounded once
+};
+static_assert(sizeof(ExactTriangle) == 64, "one cache line");
+
+// What the test of a chord's start against a triangle's plane reads, for
+// the triangles whose plane passes near the origin in float.
+struct TrianglePlane {
+    double nf[3];    // n rounded
+    double offset;   // nf . a
+    double n_length; // |n|
+};
+
+// What the float filter of a leaf needs of its triangles, independent of
+// the fan's origin, so a visit reads 336 bytes for four triangles (lanes;
+// lanes past the leaf's count are zero). Edge e runs from vertex e to e + 1;
+// for a line through P along d, the edge's Pluecker product
+// d . ((a - P) x (b - P)) equals d . m + e . (P x d) with m = a x b and
+// e = b - a. Edge 2's m and e follow from the others' (m0 + m1 + m2 = n,
+// e0 + e1 + e2 = 0), computed in float at each visit. In float the product's
+// error stays below 1.5e-6 (|d| max|m| + |P x d| max|e|): inputs and
+// products rounded once, six terms summed, edge 2's m and e two roundings
+// more, under 16 ulps of the terms' magnitudes, which Cauchy-Schwarz bounds
+// by those norms. The plane's normal n lets the filter rule out crossings
+// before the start or past the end: n . d in float is within 1e-6 |n| |d|,
+// and dp = n . P - n . a within plane_error.
+struct LeafFilter {
+    alignas(16) float m[2][3][4];    // [edge][axis][lane]: a x b, edges 0 and 1
+    alignas(16) float e[2][3][4];    // b - a, edges 0 and 1
+    alignas(16) float n[3][4];       // the normal
+    alignas(16) float m_bound[4];    // 1.5e-6 max |m|
+    alignas(16) float e_bound[4];    // 1.5e-6 max |e|
+    alignas(16) float n_bound[4];    // 1e-6 |n|
+    alignas(16) float offset[4];     // n . a
+    alignas(16) float plane_error[4];  // float dp's error: 1e-6 (|n|_1 2^29 + |n . a|)
+    alignas(16) float plane_near[4];   // plane_error + the on-plane tolerance, 4 |n|, with room
+};
+
 struct Node {
     float lo[3], hi[3];
     uint32_t first;  // inner: left child (right = first + 1); leaf: first triangle
     uint32_t count;  // 0 for inner nodes
+    uint32_t leaf;   // leaves: the leaf's number (its LeafFilter)
 };
 
 // The binary hierarchy collapsed to four children a node, for traversal:
@@ -85,7 +130,7 @@ struct Node {
 struct WideNode {
     float lo[3][4], hi[3][4];  // the children's boxes, by axis
     uint32_t child[4];         // inner: a WideNode; leaf: its first triangle
-    uint32_t count[4];         // 0 for inner children, else the leaf's triangles
+    uint32_t count[4];         // 0 for inner children, else the leaf's triangles | its number << 3
     uint32_t children;
 };
 
@@ -105,22 +150,17 @@ double half_area(const float lo[3], const float hi[3]) {
 int sign_of(i128 v) { return (v > 0) - (v < 0); }
 int sign_of(int64_t v) { return (v > 0) - (v < 0); }
 
-// Sign of the Pluecker product of the line (p, d) and the edge a -> b, with
-// A = a - p and B = b - p, for the line shifted by (e, e^2, e^3): the shift
-// adds e w.x + e^2 w.y + e^3 w.z with w = d x (b - a). 0 only when the line
-// is parallel to the edge (then it cannot cross the triangle's inside).
-int edge_side(const int64_t d[3], const int64_t A[3], const int64_t B[3]) {
-    const int64_t c0 = A[1] * B[2] - A[2] * B[1];
-    const int64_t c1 = A[2] * B[0] - A[0] * B[2];
-    const int64_t c2 = A[0] * B[1] - A[1] * B[0];
-    const i128 s = i128(d[0]) * c0 + i128(d[1]) * c1 + i128(d[2]) * c2;
-    if (s != 0) return sign_of(s);
-    const int64_t e[3] = {B[0] - A[0], B[1] - A[1], B[2] - A[2]};
-    const int64_t w0 = d[1] * e[2] - d[2] * e[1];
+// The sign the shifted line gives an edge a -> b that the line (p, d)
+// meets (a zero Pluecker product): the shift by (e, e^2, e^3) adds
+// e w.x + e^2 w.y + e^3 w.z with w = d x (b - a), so the sign is w's first
+// non-zero part's. 0 only when the line is parallel to the edge (then it
+// cannot cross the triangle's inside). |d|, |b - a| <= 2^31: exact in 64 bits.
+int shifted_edge_side(const int64_t d[3], const int64_t ba[3]) {
+    const int64_t w0 = d[1] * ba[2] - d[2] * ba[1];
     if (w0 != 0) return sign_of(w0);
-    const int64_t w1 = d[2] * e[0] - d[0] * e[2];
+    const int64_t w1 = d[2] * ba[0] - d[0] * ba[2];
     if (w1 != 0) return sign_of(w1);
-    return sign_of(d[0] * e[1] - d[1] * e[0]);
+    return sign_of(d[0] * ba[1] - d[1] * ba[0]);
 }
 
 // A symbolic shift of every chord by delta = (e, e^2, e^3), e -> 0 (the
@@ -149,9 +189,13 @@ struct Ray {
     double dabs[3];
     std::vector<LineCrossing> crossings;
     std::vector<Interval> on_face;  // pieces of the chord lying in a face
+    // 1 - eta: crossings past t = 1 - eta can only be at the end (t = 1), as
+    // every triangle without the end as a vertex lies farther from it than
+    // 2 eta |d| (ChordTracer::end_clearances()). 1 when that is not known.
+    float end_scale = 1.0f;
 
     // Ready for a traversal along d, with nothing found yet.
-    void aim(int64_t x, int64_t y, int64_t z) {
+    void aim(int64_t x, int64_t y, int64_t z, float end_clearance = 0.0f) {
         d[0] = x;
         d[1] = y;
         d[2] = z;
@@ -161,13 +205,15 @@ struct Ray {
         }
         crossings.clear();
         on_face.clear();
+        const double length = std::sqrt(df[0] * df[0] + df[1] * df[1] + df[2] * df[2]);
+        end_scale = length > 0.0 ? float(1.0 - std::min(0.5, double(end_clearance) / length)) : 1.0f;
     }
 };
 
 // The part of the line p + t d, t in [0, 1], over the triangle, when the line
 // lies in its plane: clipped against the three edges in the projection that
 // drops the normal's largest axis. Appended to ray.on_face when not empty.
-void add_face_overlap(const Triangle& tri, const int64_t P[3], const int64_t d[3], Ray& s) {
+void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_t d[3], Ray& s) {
     size_t k = 0;
     for (size_t a = 1; a < 3; ++a)
         if (std::llabs(tri.n[a]) > std::llabs(tri.n[k])) k = a;
@@ -200,7 +246,13 @@ bool exact_sides(const int64_t d[3], const int64_t V[3][3], const int64_t X[3][3
     int first = 0;
     for (size_t e = 0; e < 3; ++e) {
         const i128 x = i128(d[0]) * X[e][0] + i128(d[1]) * X[e][1] + i128(d[2]) * X[e][2];
-        const int side = x != 0 ? sign_of(x) : edge_side(d, V[e], V[(e + 1) % 3]);
+        int side = sign_of(x);
+        if (side == 0) {
+            const int64_t* A = V[e];
+            const int64_t* B = V[(e + 1) % 3];
+            const int64_t ba[3] = {B[0] - A[0], B[1] - A[1], B[2] - A[2]};
+            side = shifted_edge_side(d, ba);
+        }
         if (side == 0 || (e > 0 && side != first)) return false;
         first = side;
     }
@@ -208,33 +260,74 @@ bool exact_sides(const int64_t d[3], const int64_t V[3][3], const int64_t X[3][3
     return true;
 }
 
+// Whether the shifted line from the origin along d crosses a triangle one
+// of whose vertices is the origin itself (B, C: the next two vertices,
+// relative to the origin), and then the side of its edge products, as
+// exact_sides() would find them. The origin lies in the plane (num == 0),
+// so the crossing is at t = 0, after the shifted start only where n . d has
+// the sign sigma = -shift_side(n); the two edges through the origin have
+// zero products, decided by the shift (d x B and d x -C), and the third's
+// product is n . d. Exact: n . d in double when clear of its rounding bound.
+bool origin_vertex_side(const ExactTriangle& tri, const double nf[3], const int64_t d[3], const double df[3],
+                        const double dabs[3], const int64_t B[3], const int64_t C[3], int& side) {
+    const int sigma = -shift_side(tri.n);
+    const double nd_f = nf[0] * df[0] + nf[1] * df[1] + nf[2] * df[2];
+    const double nd_bound =
+        1e-15 * (std::fabs(nf[0]) * dabs[0] + std::fabs(nf[1]) * dabs[1] + std::fabs(nf[2]) * dabs[2]);
+    const int nd_sign = std::fabs(nd_f) > nd_bound
+                            ? (nd_f > 0.0 ? 1 : -1)
+                            : sign_of(i128(tri.n[0]) * d[0] + i128(tri.n[1]) * d[1] + i128(tri.n[2]) * d[2]);
+    if (nd_sign != sigma || shifted_edge_side(d, B) != sigma) return false;
+    const int64_t minus_C[3] = {-C[0], -C[1], -C[2]};
+    if (shifted_edge_side(d, minus_C) != sigma) return false;
+    side = sigma;
+    return true;
+}
+
 // Where a chord that crosses the triangle meets its plane: t = num / nd,
 // num = n . (a - origin), nd = n . d. Whether that is after the (shifted)
 // start is decided exactly: num and nd of one sign, or num == 0 and the
 // shift's side. In double when both are clear of their rounding bounds
-// (each product rounds below 2^-52 of itself), else in 128-bit integers.
+// (each product rounds below 2^-52 of itself), else in 128-bit integers;
+// num is the triangle's, so when it is not clear its exact value is found
+// once, for every chord of the packet (the origin on the plane: num == 0).
 struct CrossingPlane {
-    double num_f, num_bound;
-    CrossingPlane(const Triangle& tri, const int64_t V[3][3]) {
-        num_f = tri.nf[0] * double(V[0][0]) + tri.nf[1] * double(V[0][1]) + tri.nf[2] * double(V[0][2]);
-        num_bound = 1e-15 * (std::fabs(tri.nf[0] * double(V[0][0])) + std::fabs(tri.nf[1] * double(V[0][1])) +
-                             std::fabs(tri.nf[2] * double(V[0][2])));
+    double nf[3] = {};  // n rounded, as TrianglePlane's
+    double num_f = 0, num_bound = 0;
+    bool num_clear = false;
+    int num_sign = 0;      // exact, once have_exact
+    double num_exact = 0;  // double(num), once have_exact
+    bool have_exact = false;  // num_sign and num_exact are set
+    void init(const ExactTriangle& tri, const int64_t V[3][3]) {
+        have_exact = false;
+        for (size_t a = 0; a < 3; ++a) nf[a] = double(tri.n[a]);
+        num_f = nf[0] * double(V[0][0]) + nf[1] * double(V[0][1]) + nf[2] * double(V[0][2]);
+        num_bound = 1e-15 * (std::fabs(nf[0] * double(V[0][0])) + std::fabs(nf[1] * double(V[0][1])) +
+                             std::fabs(nf[2] * double(V[0][2])));
+        num_clear = std::fabs(num_f) > num_bound;
+        if (!num_clear) exact_num(tri, V);
     }
-    bool after_start(const Triangle& tri, const int64_t V[3][3], const Ray& ray, double& t) const {
-        const double nd_f = tri.nf[0] * ray.df[0] + tri.nf[1] * ray.df[1] + tri.nf[2] * ray.df[2];
-        const double nd_bound = 1e-15 * (std::fabs(tri.nf[0]) * ray.dabs[0] + std::fabs(tri.nf[1]) * ray.dabs[1] +
-                                         std::fabs(tri.nf[2]) * ray.dabs[2]);
-        if (std::fabs(num_f) > num_bound && std::fabs(nd_f) > nd_bound) {
+    void exact_num(const ExactTriangle& tri, const int64_t V[3][3]) {
+        const i128 num = i128(tri.n[0]) * V[0][0] + i128(tri.n[1]) * V[0][1] + i128(tri.n[2]) * V[0][2];
+        num_sign = sign_of(num);
+        have_exact = true;
+        num_exact = num_sign == 0 ? 0.0 : double(num);
+    }
+    bool after_start(const ExactTriangle& tri, const int64_t V[3][3], const Ray& ray, double& t) {
+        const double nd_f = nf[0] * ray.df[0] + nf[1] * ray.df[1] + nf[2] * ray.df[2];
+        const double nd_bound =
+            1e-15 * (std::fabs(nf[0]) * ray.dabs[0] + std::fabs(nf[1]) * ray.dabs[1] + std::fabs(nf[2]) * ray.dabs[2]);
+        if (num_clear && std::fabs(nd_f) > nd_bound) {
             if ((num_f > 0) != (nd_f > 0)) return false;
             t = num_f / nd_f;
             return true;
         }
+        if (num_clear && !have_exact) exact_num(tri, V);  // rare: the chord nearly parallel to the plane
         const int64_t* d = ray.d;
-        const i128 num = i128(tri.n[0]) * V[0][0] + i128(tri.n[1]) * V[0][1] + i128(tri.n[2]) * V[0][2];
         const i128 nd = i128(tri.n[0]) * d[0] + i128(tri.n[1]) * d[1] + i128(tri.n[2]) * d[2];
-        const int after = num != 0 ? sign_of(num) * sign_of(nd) : -shift_side(tri.n) * sign_of(nd);
+        const int after = num_sign != 0 ? num_sign * sign_of(nd) : -shift_side(tri.n) * sign_of(nd);
         if (after <= 0) return false;
-        t = std::max(0.0, double(num) / double(nd));
+        t = num_sign == 0 ? 0.0 : std::max(0.0, num_exact / double(nd));
         return true;
     }
 };
@@ -262,7 +355,10 @@ struct FanScratch {
 struct ChordTracer::Impl {
     Lattice lattice;
     size_t media = 0;
-    std::vector<Triangle> triangles;  // in leaf order
+    std::vector<ExactTriangle> triangles;  // in leaf order
+    std::vector<TrianglePlane> planes;     // triangles[k]'s in planes[k]
+    std::vector<LeafFilter> filters;       // leaf k's in filters[k]
+    uint32_t leaves = 0;
     std::vector<Node> nodes;
     std::vector<WideNode> wide;  // nodes collapsed; wide[0] holds nodes[0]'s children
     uint32_t max_depth = 0;  // the traversal stack needs at most 3 max_depth + 1 entries
@@ -279,7 +375,9 @@ struct ChordTracer::Impl {
     void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count) const;
 #endif
     void start_winding(const int64_t P[3], FanScratch& s) const;
-    void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, FanScratch& s) const;
+    void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
+             FanScratch& s) const;
+    double clearance(const int64_t Q[3]) const;
     void sweep(Ray& ray, bool merged, double chord_length, double* result, FanScratch& s) const;
 };
 
@@ -322,12 +420,61 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
         for (size_t a = 0; a < 3; ++a)
             centroids[i][a] = float((double(tris[i].v[0][a]) + tris[i].v[1][a] + tris[i].v[2][a]) / 3.0);
     }
-    triangles.reserve(tris.size());
     nodes.reserve(2 * tris.size() / leaf_size + 2);
     if (tris.empty()) return;
+    std::vector<Triangle> ordered;  // in leaf order
+    ordered.reserve(tris.size());
     nodes.emplace_back();
-    build_node(0, ids, centroids, tris, 0, uint32_t(tris.size()), triangles, 0);
+    build_node(0, ids, centroids, tris, 0, uint32_t(tris.size()), ordered, 0);
     if (nodes[0].count == 0) collapse(0);
+    triangles.resize(ordered.size());
+    planes.resize(ordered.size());
+    for (size_t k = 0; k < ordered.size(); ++k) {
+        const Triangle& tri = ordered[k];
+        ExactTriangle& x = triangles[k];
+        std::memcpy(x.v, tri.v, sizeof x.v);
+        std::memcpy(x.n, tri.n, sizeof x.n);
+        x.medium = tri.medium;
+        planes[k] = TrianglePlane{{tri.nf[0], tri.nf[1], tri.nf[2]}, tri.offset, tri.n_length};
+    }
+    filters.assign(leaves, LeafFilter{});
+    for (const Node& node : nodes) {
+      if (node.count == 0) continue;
+      for (uint32_t lane = 0; lane < node.count; ++lane) {
+        const Triangle& tri = ordered[node.first + lane];
+        LeafFilter& f = filters[node.leaf];
+        double m_max = 0.0, e_max = 0.0;
+        for (size_t e = 0; e < 3; ++e) {
+            const int32_t* a = tri.v[e];
+            const int32_t* b = tri.v[(e + 1) % 3];
+            // Lattice coordinates fit 30 bits: a x b fits 60, exactly.
+            const int64_t m[3] = {int64_t(a[1]) * b[2] - int64_t(a[2]) * b[1],
+                                  int64_t(a[2]) * b[0] - int64_t(a[0]) * b[2],
+                                  int64_t(a[0]) * b[1] - int64_t(a[1]) * b[0]};
+            double m2 = 0.0, e2 = 0.0;
+            for (size_t c = 0; c < 3; ++c) {
+                const double mc = double(m[c]), ec = double(int64_t(b[c]) - a[c]);
+                if (e < 2) {
+                    f.m[e][c][lane] = float(mc);
+                    f.e[e][c][lane] = float(ec);
+                }
+                m2 += mc * mc;
+                e2 += ec * ec;
+            }
+            m_max = std::max(m_max, std::sqrt(m2));
+            e_max = std::max(e_max, std::sqrt(e2));
+        }
+        f.m_bound[lane] = float(1.5e-6 * m_max);
+        f.e_bound[lane] = float(1.5e-6 * e_max);
+        for (size_t c = 0; c < 3; ++c) f.n[c][lane] = float(tri.nf[c]);
+        f.n_bound[lane] = float(1e-6 * tri.n_length);
+        f.offset[lane] = float(tri.offset);
+        const double n1 = std::fabs(tri.nf[0]) + std::fabs(tri.nf[1]) + std::fabs(tri.nf[2]);
+        const double error = 1e-6 * (n1 * lattice_half + std::fabs(tri.offset));
+        f.plane_error[lane] = float(error);
+        f.plane_near[lane] = float(error + 1.01 * surface_steps * tri.n_length);
+      }
+    }
 }
 
 // The wide node of binary inner node `binary`: its children, and while there
@@ -360,7 +507,7 @@ uint32_t ChordTracer::Impl::collapse(uint32_t binary) {
             wide[self].count[k] = 0;
         } else {
             wide[self].child[k] = x.first;
-            wide[self].count[k] = x.count;
+            wide[self].count[k] = x.count | (x.leaf << 3);
         }
     }
     wide[self].children = n;
@@ -394,6 +541,7 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
     const uint32_t n = end - begin;
     if (n <= leaf_size) {
         nodes[self].first = uint32_t(out.size());
+        nodes[self].leaf = leaves++;
         nodes[self].count = n;
         for (uint32_t k = begin; k < end; ++k) out.push_back(tris[ids[k]]);
         return self;
@@ -473,6 +621,83 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
     return self;
 }
 
+// The float filter of one chord against the lanes of a leaf (LeafFilter,
+// LeafVisit): d, w = P x d and their norms are the chord's, end_scale its
+// Ray::end_scale. Bit k of `keep` is set unless lane k is ruled out for
+// certain: two edge products of certain, different signs, or an upper
+// bound of sign(num) n . d, times end_scale, below reach (the plane crossed
+// before the start, past the end, or at the end, which no triangle but the
+// end's own is near enough to be). Bit k of `pos` / `neg`: all three
+// products certain and of that sign.
+struct LaneMasks {
+    uint32_t keep, pos, neg;
+};
+
+// A leaf's lanes as a visit sees them: edge 2's m and e, and the plane
+// against the origin (filter_leaf()).
+struct LeafVisit {
+    alignas(16) float m2[3][4], e2[3][4];
+    alignas(16) float toward_n[3][4];  // n times the sign of num
+    alignas(16) float reach[4];        // -inf: no plane test; +inf: no triangle (or one decided elsewhere)
+};
+
+inline LaneMasks filter_leaf(const LeafFilter& f, const LeafVisit& visit, const float d[3], const float w[3],
+                             float dn, float wn, float end_scale) {
+#if defined(__SSE2__)
+    const __m128 dx = _mm_set1_ps(d[0]), dy = _mm_set1_ps(d[1]), dz = _mm_set1_ps(d[2]);
+    const __m128 wx = _mm_set1_ps(w[0]), wy = _mm_set1_ps(w[1]), wz = _mm_set1_ps(w[2]);
+    const __m128 b = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(dn), _mm_load_ps(f.m_bound)),
+                                _mm_mul_ps(_mm_set1_ps(wn), _mm_load_ps(f.e_bound)));
+    const __m128 minus_b = _mm_sub_ps(_mm_setzero_ps(), b);
+    __m128 any_pos = _mm_setzero_ps(), any_neg = any_pos;
+    __m128 all_pos = _mm_castsi128_ps(_mm_set1_epi32(-1)), all_neg = all_pos;
+    for (size_t e = 0; e < 3; ++e) {
+        const float(*m)[4] = e < 2 ? f.m[e] : visit.m2;
+        const float(*ed)[4] = e < 2 ? f.e[e] : visit.e2;
+        const __m128 dm = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, _mm_load_ps(m[0])), _mm_mul_ps(dy, _mm_load_ps(m[1]))),
+                                     _mm_mul_ps(dz, _mm_load_ps(m[2])));
+        const __m128 we = _mm_add_ps(_mm_add_ps(_mm_mul_ps(wx, _mm_load_ps(ed[0])), _mm_mul_ps(wy, _mm_load_ps(ed[1]))),
+                                     _mm_mul_ps(wz, _mm_load_ps(ed[2])));
+        const __m128 v = _mm_add_ps(dm, we);
+        const __m128 pos = _mm_cmpgt_ps(v, b), neg = _mm_cmplt_ps(v, minus_b);
+        any_pos = _mm_or_ps(any_pos, pos);
+        any_neg = _mm_or_ps(any_neg, neg);
+        all_pos = _mm_and_ps(all_pos, pos);
+        all_neg = _mm_and_ps(all_neg, neg);
+    }
+    const __m128 nd_high = _mm_add_ps(
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, _mm_load_ps(visit.toward_n[0])), _mm_mul_ps(dy, _mm_load_ps(visit.toward_n[1]))),
+                   _mm_mul_ps(dz, _mm_load_ps(visit.toward_n[2]))),
+        _mm_mul_ps(_mm_set1_ps(dn), _mm_load_ps(f.n_bound)));
+    const __m128 within = _mm_cmple_ps(_mm_load_ps(visit.reach), _mm_mul_ps(nd_high, _mm_set1_ps(end_scale)));
+    const __m128 keep = _mm_andnot_ps(_mm_and_ps(any_pos, any_neg), within);
+    return LaneMasks{uint32_t(_mm_movemask_ps(keep)), uint32_t(_mm_movemask_ps(all_pos)),
+                     uint32_t(_mm_movemask_ps(all_neg))};
+#else
+    LaneMasks r{0, 0, 0};
+    for (size_t k = 0; k < 4; ++k) {
+        const float b = dn * f.m_bound[k] + wn * f.e_bound[k];
+        bool any_pos = false, any_neg = false, all_pos = true, all_neg = true;
+        for (size_t e = 0; e < 3; ++e) {
+            const float(*m)[4] = e < 2 ? f.m[e] : visit.m2;
+            const float(*ed)[4] = e < 2 ? f.e[e] : visit.e2;
+            const float v = (d[0] * m[0][k] + d[1] * m[1][k] + d[2] * m[2][k]) +
+                            (w[0] * ed[0][k] + w[1] * ed[1][k] + w[2] * ed[2][k]);
+            any_pos |= v > b;
+            any_neg |= v < -b;
+            all_pos &= v > b;
+            all_neg &= v < -b;
+        }
+        const float nd_high =
+            (d[0] * visit.toward_n[0][k] + d[1] * visit.toward_n[1][k] + d[2] * visit.toward_n[2][k]) + dn * f.n_bound[k];
+        r.keep |= uint32_t(!(any_pos && any_neg) && visit.reach[k] <= nd_high * end_scale) << k;
+        r.pos |= uint32_t(all_pos) << k;
+        r.neg |= uint32_t(all_neg) << k;
+    }
+    return r;
+#endif
+}
+
 // The traversal in two builds of one source (chords_traverse.inc): the
 // baseline (SSE2 on x86-64, one float elsewhere) and, on x86-64, AVX2, chosen
 // at run time where the CPU has it (about 1.2x on the bottle). The AVX2
@@ -484,38 +709,22 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
 #define LW_MASK 15u
 #define L_SET1 _mm_set1_ps
 #define L_LOAD _mm_load_ps
-#define L_ADD _mm_add_ps
-#define L_SUB _mm_sub_ps
 #define L_MUL _mm_mul_ps
 #define L_MIN _mm_min_ps
 #define L_MAX _mm_max_ps
-#define L_AND _mm_and_ps
-#define L_OR _mm_or_ps
 #define L_CMPLE _mm_cmple_ps
-#define L_CMPLT _mm_cmplt_ps
-#define L_CMPGT _mm_cmpgt_ps
 #define L_MOVEMASK _mm_movemask_ps
-#define L_ZERO _mm_setzero_ps
-#define L_ONES() _mm_castsi128_ps(_mm_set1_epi32(-1))
 #else
 #define LV float
 #define LW 1
 #define LW_MASK 1u
 #define L_SET1(x) (x)
 #define L_LOAD(p) (*(p))
-#define L_ADD(a, b) ((a) + (b))
-#define L_SUB(a, b) ((a) - (b))
 #define L_MUL(a, b) ((a) * (b))
 #define L_MIN(a, b) std::min(a, b)
 #define L_MAX(a, b) std::max(a, b)
-#define L_AND(a, b) ((a) * (b))
-#define L_OR(a, b) std::max(a, b)
 #define L_CMPLE(a, b) ((a) <= (b) ? 1.0f : 0.0f)
-#define L_CMPLT(a, b) ((a) < (b) ? 1.0f : 0.0f)
-#define L_CMPGT(a, b) ((a) > (b) ? 1.0f : 0.0f)
 #define L_MOVEMASK(m) ((m) != 0.0f ? 1 : 0)
-#define L_ZERO() 0.0f
-#define L_ONES() 1.0f
 #endif
 #define LUCENT_TRAVERSE traverse_baseline
 #include "chords_traverse.inc"
@@ -528,19 +737,11 @@ uint32_t ChordTracer::Impl::build_node(uint32_t self, std::vector<uint32_t>& ids
 #define LW_MASK 255u
 #define L_SET1 _mm256_set1_ps
 #define L_LOAD _mm256_load_ps
-#define L_ADD _mm256_add_ps
-#define L_SUB _mm256_sub_ps
 #define L_MUL _mm256_mul_ps
 #define L_MIN _mm256_min_ps
 #define L_MAX _mm256_max_ps
-#define L_AND _mm256_and_ps
-#define L_OR _mm256_or_ps
 #define L_CMPLE(a, b) _mm256_cmp_ps(a, b, _CMP_LE_OQ)
-#define L_CMPLT(a, b) _mm256_cmp_ps(a, b, _CMP_LT_OQ)
-#define L_CMPGT(a, b) _mm256_cmp_ps(a, b, _CMP_GT_OQ)
 #define L_MOVEMASK _mm256_movemask_ps
-#define L_ZERO _mm256_setzero_ps
-#define L_ONES() _mm256_castsi256_ps(_mm256_set1_epi32(-1))
 #define LUCENT_TRAVERSE traverse_avx2
 #include "chords_traverse.inc"
 #pragma GCC pop_options
@@ -569,7 +770,7 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s) const {
 }
 
 void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
-                            FanScratch& s) const {
+                            const float* clearances, FanScratch& s) const {
     const size_t outputs = merged ? 1 : media;
     std::fill(out, out + count * outputs, 0.0);
     if (triangles.empty() || count == 0) return;
@@ -580,7 +781,7 @@ void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t coun
         const size_t n = std::min(packet, count - first);
         for (size_t r = 0; r < n; ++r) {
             const auto Q = lattice.snap(targets[first + r]);
-            s.rays[r].aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2]);
+            s.rays[r].aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[first + r] : 0.0f);
         }
         traverse(P, s, n);
         for (size_t r = 0; r < n; ++r) {
@@ -671,9 +872,115 @@ void ChordTracer::thickness(const Vec3& p, const Vec3& q, bool merged, double* o
     fan(p, &q, 1, merged, out);
 }
 
-void ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out) const {
+void ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
+                      const float* clearances) const {
     thread_local FanScratch scratch;
-    impl_->fan(origin, targets, count, merged, out, scratch);
+    impl_->fan(origin, targets, count, merged, out, clearances, scratch);
+}
+
+// Squared distance from p to the triangle abc (the closest point by the
+// region of the plane it falls in: a vertex, an edge, or the inside).
+static double distance2_to_triangle(const double p[3], const double a[3], const double b[3], const double c[3]) {
+    auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
+    auto dist2 = [&](const double* q) {
+        const double e[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
+        return dot(e, e);
+    };
+    double ab[3], ac[3], ap[3], bp[3], cp[3];
+    for (size_t i = 0; i < 3; ++i) {
+        ab[i] = b[i] - a[i];
+        ac[i] = c[i] - a[i];
+        ap[i] = p[i] - a[i];
+        bp[i] = p[i] - b[i];
+        cp[i] = p[i] - c[i];
+    }
+    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) return dist2(a);
+    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) return dist2(b);
+    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) return dist2(c);
+    double q[3];
+    const double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+        const double v = d1 / (d1 - d3);
+        for (size_t i = 0; i < 3; ++i) q[i] = a[i] + v * ab[i];
+    } else if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+        const double w = d2 / (d2 - d6);
+        for (size_t i = 0; i < 3; ++i) q[i] = a[i] + w * ac[i];
+    } else if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+        const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        for (size_t i = 0; i < 3; ++i) q[i] = b[i] + w * (c[i] - b[i]);
+    } else {
+        const double denom = 1.0 / (va + vb + vc);
+        const double v = vb * denom, w = vc * denom;
+        for (size_t i = 0; i < 3; ++i) q[i] = a[i] + v * ab[i] + w * ac[i];
+    }
+    return dist2(q);
+}
+
+// Half the distance, in lattice steps, from Q to the nearest triangle that
+// does not have Q as a vertex (0 when one passes through Q): the distance
+// in double, its rounding far below the half kept as margin.
+double ChordTracer::Impl::clearance(const int64_t Q[3]) const {
+    if (triangles.empty()) return 0.0;
+    const double q[3] = {double(Q[0]), double(Q[1]), double(Q[2])};
+    double best2 = INFINITY;
+    // Squared distance to a node's (widened, float) box: a lower bound.
+    auto box2 = [&](const Node& node) {
+        double sum = 0.0;
+        for (size_t a = 0; a < 3; ++a) {
+            const double gap = std::max({double(node.lo[a]) - q[a], q[a] - double(node.hi[a]), 0.0});
+            sum += gap * gap;
+        }
+        return sum;
+    };
+    // Depth-first, the nearer child first.
+    std::vector<std::pair<double, uint32_t>> stack{{box2(nodes[0]), 0u}};
+    while (!stack.empty()) {
+        const auto [near2, index] = stack.back();
+        stack.pop_back();
+        if (near2 >= best2) continue;
+        const Node& node = nodes[index];
+        if (node.count == 0) {
+            const double l = box2(nodes[node.first]), r = box2(nodes[node.first + 1]);
+            if (l < r) {
+                stack.emplace_back(r, node.first + 1);
+                stack.emplace_back(l, node.first);
+            } else {
+                stack.emplace_back(l, node.first);
+                stack.emplace_back(r, node.first + 1);
+            }
+            continue;
+        }
+        for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+            const ExactTriangle& tri = triangles[k];
+            double v[3][3];
+            bool at_vertex = false;
+            for (size_t i = 0; i < 3; ++i) {
+                at_vertex |= tri.v[i][0] == Q[0] && tri.v[i][1] == Q[1] && tri.v[i][2] == Q[2];
+                for (size_t a = 0; a < 3; ++a) v[i][a] = double(tri.v[i][a]);
+            }
+            if (!at_vertex) best2 = std::min(best2, distance2_to_triangle(q, v[0], v[1], v[2]));
+        }
+    }
+    return std::isfinite(best2) ? 0.5 * std::sqrt(best2) : double(lattice_half);
+}
+
+std::vector<float> ChordTracer::end_clearances(const Vec3* points, size_t count) const {
+    std::vector<float> out(count);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 64), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t i = range.begin(); i != range.end(); ++i) {
+            const auto Q = impl_->lattice.snap(points[i]);
+            const int64_t q[3] = {Q[0], Q[1], Q[2]};
+            // Rounded down, so the float never exceeds the double.
+            const double c = impl_->clearance(q);
+            float f = float(c);
+            if (double(f) > c) f = std::nextafter(f, 0.0f);
+            out[i] = f;
+        }
+    });
+    return out;
 }
 
 ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& cells, const ChordsJob& job,
@@ -684,11 +991,12 @@ ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& ce
     const ChordTracer tracer(solids, cells.grid);
     std::vector<Vec3> points(m);
     for (uint32_t i = 0; i < m; ++i) points[i] = cells.cells[i].endpoint(job.endpoints);
+    const std::vector<float> clearances = tracer.end_clearances(points.data(), m);
     // Column j: one fan from point j.
     chords_detail::for_each_column(m, job, [&](uint32_t j) {
         thread_local std::vector<double> out;
         out.resize(std::max<size_t>(size_t(j) * channels, 1));
-        tracer.fan(points[j], points.data(), j, job.merge_media, out.data());
+        tracer.fan(points[j], points.data(), j, job.merge_media, out.data(), clearances.data());
         const uint64_t base = packed_count(j);
         for (uint32_t i = 0; i < j; ++i)
             for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(out[size_t(i) * channels + c]);

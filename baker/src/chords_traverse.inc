@@ -3,24 +3,34 @@
 // operations (SSE2, AVX2, or a single float), LUCENT_TRAVERSE the function's
 // name. It collects, for each of the first `count` rays of s (all from P),
 // the crossings of its chord P + t d (t in (0, 1]) by the shifted line, and
-// the pieces of it lying in a face. t > 0 is decided exactly; the end only
-// bounds the search (the sweep clips to [0, 1]). Only conservative float
-// tests depend on the width; every decision is the exact path's, so all
-// builds give the same result to the bit. The macros are undefined at the
-// end, ready for the next width.
+// the pieces of it lying in a face. t > 0 is decided exactly; crossings at
+// t >= 1 are left out (they change nothing before the end; the sweep clips
+// to [0, 1]). Only the box tests depend on the width (the leaves' filter,
+// filter_leaf(), is four lanes in both builds), and only conservatively:
+// every decision is the exact path's, so all builds give the same result to
+// the bit. The macros are undefined at the end, ready for the next width.
 void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_t count) const {
     const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
     const float o[3] = {float(P[0]), float(P[1]), float(P[2])};
     alignas(32) float inv[3][packet];
     alignas(32) float dir[3][packet];  // d rounded, for the triangle filter
-    alignas(32) float dir_abs[3][packet];
-    for (size_t r = 0; r < packet; ++r)
+    alignas(32) float mom[3][packet];  // P x d rounded: the line's moment
+    alignas(32) float dir_norm[packet], mom_norm[packet];
+    for (size_t r = 0; r < packet; ++r) {
+        const int64_t* d = s.rays[r < count ? r : 0].d;
+        // |P| <= 2^29 and |d| <= 2^30: P x d fits 61 bits, exactly.
+        const int64_t w[3] = {P[1] * d[2] - P[2] * d[1], P[2] * d[0] - P[0] * d[2], P[0] * d[1] - P[1] * d[0]};
+        double d2 = 0.0, w2 = 0.0;
         for (size_t a = 0; a < 3; ++a) {
-            const int64_t d = s.rays[r < count ? r : 0].d[a];
-            inv[a][r] = d == 0 ? 1e30f : float(1.0 / double(d));
-            dir[a][r] = float(d);
-            dir_abs[a][r] = std::fabs(dir[a][r]);
+            inv[a][r] = d[a] == 0 ? 1e30f : float(1.0 / double(d[a]));
+            dir[a][r] = float(d[a]);
+            mom[a][r] = float(w[a]);
+            d2 += double(d[a]) * double(d[a]);
+            w2 += double(w[a]) * double(w[a]);
         }
+        dir_norm[r] = float(std::sqrt(d2));
+        mom_norm[r] = float(std::sqrt(w2));
+    }
     const float margin = 1e-3f;
     const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;
     const double tolerance = surface_steps;
@@ -37,7 +47,9 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         const LV ly = L_SET1(y0 - o[1]), hy = L_SET1(y1 - o[1]);
         const LV lz = L_SET1(z0 - o[2]), hz = L_SET1(z1 - o[2]);
         for (size_t g = 0; g < used_groups; ++g) {
-            if (((in >> (g * LW)) & LW_MASK) == 0) continue;
+            // With eight lanes, every group, empty or not: a test costs less
+            // than the mispredicted branch that would skip it (measured).
+            if (LW < 8 && ((in >> (g * LW)) & LW_MASK) == 0) continue;
             const LV ix = L_LOAD(inv[0] + g * LW), iy = L_LOAD(inv[1] + g * LW),
                          iz = L_LOAD(inv[2] + g * LW);
             const LV ax = L_MUL(lx, ix), bx = L_MUL(hx, ix);
@@ -51,82 +63,126 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         }
         return mask & in;
     };
-    // The triangles [first, first + count) against the rays of mask.
-    auto leaf = [&](uint32_t first, uint32_t count_in_leaf, uint32_t mask) {
-        for (uint32_t k = first; k < first + count_in_leaf; ++k) {
-            const Triangle& tri = triangles[k];
-            // What the rays share: the vertices relative to the origin and
-            // the edges' cross products with them.
-            int64_t V[3][3];
-            for (size_t v = 0; v < 3; ++v)
-                for (size_t a = 0; a < 3; ++a) V[v][a] = int64_t(tri.v[v][a]) - P[a];
-            int64_t X[3][3];  // X[e] = V[e] x V[e + 1]
-            for (size_t e = 0; e < 3; ++e) {
-                const int64_t* A = V[e];
-                const int64_t* B = V[(e + 1) % 3];
-                X[e][0] = A[1] * B[2] - A[2] * B[1];
-                X[e][1] = A[2] * B[0] - A[0] * B[2];
-                X[e][2] = A[0] * B[1] - A[1] * B[0];
+    // The leaf's triangles [first, first + count) against the rays of mask
+    // (count_and_number: WideNode::count's, the count and the leaf's number).
+    auto leaf = [&](uint32_t first, uint32_t count_and_number, uint32_t mask) {
+        const uint32_t count_in_leaf = count_and_number & 7;
+        const LeafFilter& f = filters[count_and_number >> 3];
+        LeafVisit visit;
+        // Each lane's plane against the origin: dp = -num, the origin's
+        // signed distance to the plane times |n|, first in float. Off the
+        // plane (|num| > 4 |n|), reach is a lower bound of |num| less 3e-4
+        // of it: a chord whose bound of sign(num) n . d falls below it meets
+        // the plane before the start or past the end (t > 1). Lanes near the
+        // plane in float are decided in double, on the triangle; those with
+        // the origin as a vertex (every chord of the fan meets them, at
+        // t = 0) skip the filter: origin_vertex_side() decides them, from
+        // their other two vertices.
+        uint32_t near = 0;
+        for (uint32_t k = 0; k < leaf_size; ++k) {
+            for (size_t a = 0; a < 3; ++a) {
+                visit.m2[a][k] = f.n[a][k] - f.m[0][a][k] - f.m[1][a][k];
+                visit.e2[a][k] = -(f.e[0][a][k] + f.e[1][a][k]);
             }
-            const double dp = tri.nf[0] * Pf[0] + tri.nf[1] * Pf[1] + tri.nf[2] * Pf[2] - tri.offset;
-            const bool start_on_plane = std::fabs(dp) <= tolerance * tri.n_length;
-            uint32_t candidates = mask;
-            uint32_t certain_pos = 0, certain_neg = 0;  // crossed for certain, with this sign
-            // A filter in float, LW rays at a time: an edge's product whose
-            // magnitude exceeds its rounding bound (well above the few float
-            // roundings it takes) has a certain sign, and two certain signs
-            // that differ rule the triangle out. The rest go to the exact test.
-            if (!start_on_plane) {
-                LV xs[3][3], xa[3][3];
-                for (size_t e = 0; e < 3; ++e)
-                    for (size_t a = 0; a < 3; ++a) {
-                        const float f = float(X[e][a]);
-                        xs[e][a] = L_SET1(f);
-                        xa[e][a] = L_SET1(std::fabs(f) * 1e-6f);
-                    }
-                candidates = 0;
-                for (size_t g = 0; g < used_groups; ++g) {
-                    if (((mask >> (g * LW)) & LW_MASK) == 0) continue;
-                    const LV dx = L_LOAD(dir[0] + g * LW), dy = L_LOAD(dir[1] + g * LW),
-                                 dz = L_LOAD(dir[2] + g * LW);
-                    const LV ax = L_LOAD(dir_abs[0] + g * LW), ay = L_LOAD(dir_abs[1] + g * LW),
-                                 az = L_LOAD(dir_abs[2] + g * LW);
-                    LV any_pos = L_ZERO(), any_neg = L_ZERO();
-                    LV all_pos = L_ONES(), all_neg = all_pos;
-                    for (size_t e = 0; e < 3; ++e) {
-                        const LV v = L_ADD(L_ADD(L_MUL(dx, xs[e][0]), L_MUL(dy, xs[e][1])),
-                                                    L_MUL(dz, xs[e][2]));
-                        const LV b = L_ADD(L_ADD(L_MUL(ax, xa[e][0]), L_MUL(ay, xa[e][1])),
-                                                    L_MUL(az, xa[e][2]));
-                        const LV pos = L_CMPGT(v, b), neg = L_CMPLT(v, L_SUB(L_ZERO(), b));
-                        any_pos = L_OR(any_pos, pos);
-                        any_neg = L_OR(any_neg, neg);
-                        all_pos = L_AND(all_pos, pos);
-                        all_neg = L_AND(all_neg, neg);
-                    }
-                    const uint32_t out = uint32_t(L_MOVEMASK(L_AND(any_pos, any_neg)));
-                    candidates |= ((~out) & LW_MASK) << (g * LW);
-                    certain_pos |= uint32_t(L_MOVEMASK(all_pos)) << (g * LW);
-                    certain_neg |= uint32_t(L_MOVEMASK(all_neg)) << (g * LW);
-                }
-                candidates &= mask;
+            const float dp = f.n[0][k] * o[0] + f.n[1][k] * o[1] + f.n[2][k] * o[2] - f.offset[k];
+            const float toward = dp < 0.0f ? 1.0f : -1.0f;  // the sign of num
+            for (size_t a = 0; a < 3; ++a) visit.toward_n[a][k] = toward * f.n[a][k];
+            visit.reach[k] = (std::fabs(dp) - f.plane_error[k]) * 0.9997f;
+            near |= uint32_t(std::fabs(dp) <= f.plane_near[k]) << k;
+        }
+        for (uint32_t k = count_in_leaf; k < leaf_size; ++k) visit.reach[k] = INFINITY;  // no triangle
+        near &= (1u << count_in_leaf) - 1;
+        uint32_t at_origin = 0;
+        int64_t origin_next[leaf_size][2][3];  // B, C
+        for (uint32_t kk = near; kk != 0; kk &= kk - 1) {
+            const uint32_t k = uint32_t(__builtin_ctz(kk));
+            const ExactTriangle& tri = triangles[first + k];
+            const TrianglePlane& plane = planes[first + k];
+            const double dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
+            const bool start_on_plane = std::fabs(dp) <= tolerance * plane.n_length;
+            const float toward = dp < 0.0 ? 1.0f : -1.0f;
+            for (size_t a = 0; a < 3; ++a) visit.toward_n[a][k] = toward * f.n[a][k];
+            visit.reach[k] = start_on_plane ? -INFINITY : float(std::fabs(dp) * 0.9997);
+            if (!start_on_plane) continue;
+            for (size_t v = 0; v < 3; ++v) {
+                if (tri.v[v][0] != P[0] || tri.v[v][1] != P[1] || tri.v[v][2] != P[2]) continue;
+                at_origin |= 1u << k;
+                visit.reach[k] = INFINITY;
+                for (size_t u = 0; u < 2; ++u)
+                    for (size_t a = 0; a < 3; ++a) origin_next[k][u][a] = int64_t(tri.v[(v + 1 + u) % 3][a]) - P[a];
+                break;
             }
-            if (candidates == 0) continue;
-            const CrossingPlane plane(tri, V);
-            for (uint32_t left = candidates; left != 0; left &= left - 1) {
-                const size_t r = size_t(__builtin_ctz(left));
-                Ray& ray = s.rays[r];
+            // The chords that lie in the plane (within the tolerance): their
+            // part over the triangle counts, crossed or not.
+            for (uint32_t left = mask; left != 0; left &= left - 1) {
+                Ray& ray = s.rays[size_t(__builtin_ctz(left))];
                 const int64_t* d = ray.d;
-                if (start_on_plane) {
-                    const double dq = dp + tri.nf[0] * double(d[0]) + tri.nf[1] * double(d[1]) + tri.nf[2] * double(d[2]);
-                    if (std::fabs(dq) <= tolerance * tri.n_length) add_face_overlap(tri, P, d, ray);
+                const double dq =
+                    dp + plane.nf[0] * double(d[0]) + plane.nf[1] * double(d[1]) + plane.nf[2] * double(d[2]);
+                if (std::fabs(dq) <= tolerance * plane.n_length) add_face_overlap(tri, P, d, ray);
+            }
+        }
+        // What the exact tests of a triangle share, built on its first
+        // candidate: the vertices relative to the origin, the plane, and
+        // (when some sign is not certain) the edges' cross products.
+        struct Exact {
+            bool ready = false, have_X = false;
+            int64_t V[3][3], X[3][3];
+            CrossingPlane plane;
+        } exact[leaf_size];
+        for (uint32_t left = mask; left != 0; left &= left - 1) {
+            const size_t r = size_t(__builtin_ctz(left));
+            const float d[3] = {dir[0][r], dir[1][r], dir[2][r]};
+            const float w[3] = {mom[0][r], mom[1][r], mom[2][r]};
+            const LaneMasks lanes = filter_leaf(f, visit, d, w, dir_norm[r], mom_norm[r], s.rays[r].end_scale);
+            Ray& ray = s.rays[r];
+            for (uint32_t kk = at_origin; kk != 0; kk &= kk - 1) {
+                const uint32_t k = uint32_t(__builtin_ctz(kk));
+                const ExactTriangle& tri = triangles[first + k];
+                int side0;
+                if (origin_vertex_side(tri, planes[first + k].nf, ray.d, ray.df, ray.dabs, origin_next[k][0],
+                                       origin_next[k][1], side0))
+                    ray.crossings.push_back(LineCrossing{0.0, int16_t(-side0), tri.medium});
+            }
+            for (uint32_t kk = lanes.keep; kk != 0; kk &= kk - 1) {
+                const uint32_t k = uint32_t(__builtin_ctz(kk));
+                const ExactTriangle& tri = triangles[first + k];
+                Exact& x = exact[k];
+                if (!x.ready) {
+                    for (size_t v = 0; v < 3; ++v)
+                        for (size_t a = 0; a < 3; ++a) x.V[v][a] = int64_t(tri.v[v][a]) - P[a];
+                    x.plane.init(tri, x.V);
+                    x.ready = true;
                 }
-                const uint32_t bit = 1u << r;
-                int side0 = certain_pos & bit ? 1 : certain_neg & bit ? -1 : 0;
-                if (side0 == 0 && !exact_sides(d, V, X, side0)) continue;
+                // A triangle with the chord's end as a vertex: its plane
+                // holds the end, so the line meets it at t = 1 exactly (or
+                // lies in it), which changes no part of the chord.
+                const int64_t* d = ray.d;
+                // (One branch: the comparisons' bits combined.)
+                const bool end_vertex = ((x.V[0][0] ^ d[0]) | (x.V[0][1] ^ d[1]) | (x.V[0][2] ^ d[2])) == 0 ||
+                                        ((x.V[1][0] ^ d[0]) | (x.V[1][1] ^ d[1]) | (x.V[1][2] ^ d[2])) == 0 ||
+                                        ((x.V[2][0] ^ d[0]) | (x.V[2][1] ^ d[1]) | (x.V[2][2] ^ d[2])) == 0;
+                if (end_vertex) continue;
+                // Where the line meets the plane first (cheaper than the
+                // sides): a crossing at or past the end (t >= 1) changes no
+                // part of the chord before it.
                 double t;
-                if (!plane.after_start(tri, V, ray, t)) continue;
-                if (t > 1.0) continue;
+                if (!x.plane.after_start(tri, x.V, ray, t)) continue;
+                if (t >= 1.0) continue;
+                int side0 = (lanes.pos >> k) & 1 ? 1 : (lanes.neg >> k) & 1 ? -1 : 0;
+                if (side0 == 0) {
+                    if (!x.have_X) {
+                        for (size_t e = 0; e < 3; ++e) {
+                            const int64_t* A = x.V[e];
+                            const int64_t* B = x.V[(e + 1) % 3];
+                            x.X[e][0] = A[1] * B[2] - A[2] * B[1];
+                            x.X[e][1] = A[2] * B[0] - A[0] * B[2];
+                            x.X[e][2] = A[0] * B[1] - A[1] * B[0];
+                        }
+                        x.have_X = true;
+                    }
+                    if (!exact_sides(ray.d, x.V, x.X, side0)) continue;
+                }
                 ray.crossings.push_back(LineCrossing{t, int16_t(-side0), tri.medium});
             }
         }
@@ -137,7 +193,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     const uint32_t root_mask = box_mask(root.lo[0], root.lo[1], root.lo[2], root.hi[0], root.hi[1], root.hi[2], all);
     if (root_mask == 0) return;
     if (root.count != 0) {
-        leaf(root.first, root.count, root_mask);
+        leaf(root.first, root.count | (root.leaf << 3), root_mask);
         return;
     }
     stack[top++] = StackEntry{0, root_mask};
@@ -162,17 +218,9 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
 #undef LW_MASK
 #undef L_SET1
 #undef L_LOAD
-#undef L_ADD
-#undef L_SUB
 #undef L_MUL
 #undef L_MIN
 #undef L_MAX
-#undef L_AND
-#undef L_OR
 #undef L_CMPLE
-#undef L_CMPLT
-#undef L_CMPGT
 #undef L_MOVEMASK
-#undef L_ZERO
-#undef L_ONES
 #undef LUCENT_TRAVERSE

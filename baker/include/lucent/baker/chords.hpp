@@ -99,8 +99,15 @@ public:
     // The chords from one origin to each of targets[0, count): their
     // thickness to out[k * outputs + m], outputs = merged ? 1 : media().
     // Faster per chord than thickness(): the chords share the winding
-    // number at the origin and are traversed four at a time.
-    void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out) const;
+    // number at the origin and are traversed 32 at a time. clearances, when
+    // given, are end_clearances() of the targets: the same result to the
+    // bit, sooner (the triangles at each chord's end are ruled out early).
+    void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
+             const float* clearances = nullptr) const;
+    // For each point, half the distance from it to the nearest triangle that
+    // does not have it as a vertex (0 for a point on a face; in the
+    // tracer's own units): what fan() may know of targets it meets often.
+    std::vector<float> end_clearances(const Vec3* points, size_t count) const;
     // The distance within which a chord counts as lying in a face's plane.
     double surface_tolerance() const;
 

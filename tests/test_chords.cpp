@@ -519,8 +519,8 @@ TEST_CASE("fans given their targets' end clearances give the same bits on every 
             std::vector<Vec3> points;
             for (const Cell& cell : r.cells.cells) points.push_back(cell.endpoint(ep));
             const std::vector<float> clearances = tracer.end_clearances(points.data(), points.size());
-            size_t positive = 0;
-            for (float x : clearances) positive += x > 0.0f;
+            size_t positive = 0;  // clear by more than a lattice step
+            for (float x : clearances) positive += x > 1.0f;
             const size_t m = points.size(), media = tracer.media();
             std::vector<double> plain(m * media), cleared(m * media), inflated(m * media);
             std::vector<float> too_far(clearances);
@@ -537,13 +537,51 @@ TEST_CASE("fans given their targets' end clearances give the same bits on every 
             }
             CAPTURE(c.name, ep == Endpoints::surface ? "surface" : "centre", m, positive, differ_inflated);
             CHECK(differ == 0);
-            // Most ends are mesh vertices or voxel centres, clear of other triangles.
-            CHECK(double(positive) > 0.5 * double(m));
+            // Most ends are mesh vertices or voxel centres, clear of other
+            // triangles (points inside faces are not).
+            if (c.cell_points == CellPoints::vertex || ep == Endpoints::centre) CHECK(double(positive) > 0.5 * double(m));
             // Clearances overstated eightfold drop real crossings on curved
             // surfaces: the case can tell a wrong clearance from a right one.
             if (c.curved) CHECK(differ_inflated > 0);
         }
     }
+}
+
+TEST_CASE("the end clearance of a vertex next to a sliver face is a true lower bound", "[chords][extremes]") {
+    // A closed tetrahedron whose face ABC is a sliver about two lattice
+    // steps high, with D three steps from it (found by review: a closest-
+    // point search in floating point put D 5e5 steps away, and the fan
+    // given that clearance lost the crossing of ABC near its end).
+    Solid s;
+    const Vec3 A{-164418384, 36698035, -178116618}, B{-279344802, -11426283, -171540577},
+        C{-191617970, 25308473, -176560271}, D{-211793718, 16860072, -175405822};
+    s.points = {A, B, C, D};
+    const Vec3 n = cross(sub(B, A), sub(C, A));
+    if (dot(n, sub(D, A)) > 0)
+        s.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+    else
+        s.triangles = {{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}};
+    // One voxel whose lattice step is one mesh unit.
+    Grid grid;
+    grid.dims = {1, 1, 1};
+    grid.voxel_size = 0.9 * std::ldexp(1.0, 30);
+    grid.origin = {-0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30)};
+    const ChordTracer tracer({&s}, grid);
+    REQUIRE(tracer.surface_tolerance() == 4.0);
+    const std::vector<Vec3> targets{D};
+    const std::vector<float> clearance = tracer.end_clearances(targets.data(), 1);
+    // Half of D's distance to the plane of ABC bounds the clearance from above.
+    const double plane_distance = std::fabs(dot(n, sub(D, A))) / length(n);
+    CAPTURE(clearance[0], plane_distance);
+    CHECK(double(clearance[0]) <= 0.5 * plane_distance);
+    const Vec3 P{-212460385, 19860072, -175405822};
+    double plain = -1.0, cleared = -1.0, one = -1.0;
+    tracer.fan(P, targets.data(), 1, true, &plain);
+    tracer.fan(P, targets.data(), 1, true, &cleared, clearance.data());
+    tracer.thickness(P, D, true, &one);
+    CHECK(plain > 3.0);  // the chord runs about 3 steps inside
+    CHECK(cleared == plain);
+    CHECK(one == plain);
 }
 
 TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[chords]") {

@@ -102,7 +102,7 @@ struct TrianglePlane {
 // e0 + e1 + e2 = 0), computed in float at each visit. In float the product's
 // error stays below 1.5e-6 (|d| max|m| + |P x d| max|e|): inputs and
 // products rounded once, six terms summed, edge 2's m and e two roundings
-// more, under 16 ulps of the terms' magnitudes, which Cauchy-Schwarz bounds
+// more, under 12 ulps of the terms' magnitudes, which Cauchy-Schwarz bounds
 // by those norms. The plane's normal n lets the filter rule out crossings
 // before the start or past the end: n . d in float is within 1e-6 |n| |d|,
 // and dp = n . P - n . a within plane_error.
@@ -154,7 +154,7 @@ int sign_of(int64_t v) { return (v > 0) - (v < 0); }
 // meets (a zero Pluecker product): the shift by (e, e^2, e^3) adds
 // e w.x + e^2 w.y + e^3 w.z with w = d x (b - a), so the sign is w's first
 // non-zero part's. 0 only when the line is parallel to the edge (then it
-// cannot cross the triangle's inside). |d|, |b - a| <= 2^31: exact in 64 bits.
+// cannot cross the triangle's inside). |d|, |b - a| <= 2^30: exact in 64 bits.
 int shifted_edge_side(const int64_t d[3], const int64_t ba[3]) {
     const int64_t w0 = d[1] * ba[2] - d[2] * ba[1];
     if (w0 != 0) return sign_of(w0);
@@ -437,6 +437,8 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
         x.medium = tri.medium;
         planes[k] = TrianglePlane{{tri.nf[0], tri.nf[1], tri.nf[2]}, tri.offset, tri.n_length};
     }
+    // WideNode::count holds a leaf's number above its three bits of count.
+    if (leaves >= (uint32_t(1) << 29)) throw Error(Status::unsupported, "too many triangles");
     filters.assign(leaves, LeafFilter{});
     for (const Node& node : nodes) {
       if (node.count == 0) continue;
@@ -761,7 +763,9 @@ void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count
 // sum of the crossings of a ray from P to past every triangle.
 void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s) const {
     Ray& ray = s.rays[0];
-    // Straight up to the lattice's top face, past every triangle.
+    // Straight up to the lattice's top face, past every triangle (the grid
+    // maps within 0.99 of it, so no crossing lies at the ray's end, t = 1,
+    // which the traversal leaves out).
     ray.aim(0, 0, int64_t(lattice_half) - P[2]);
     s.start_winding.assign(media, 0);
     if (ray.d[2] <= 0 || triangles.empty()) return;
@@ -878,50 +882,57 @@ void ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, boo
     impl_->fan(origin, targets, count, merged, out, clearances, scratch);
 }
 
-// Squared distance from p to the triangle abc (the closest point by the
-// region of the plane it falls in: a vertex, an edge, or the inside).
-static double distance2_to_triangle(const double p[3], const double a[3], const double b[3], const double c[3]) {
-    auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
-    auto dist2 = [&](const double* q) {
-        const double e[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
-        return dot(e, e);
-    };
-    double ab[3], ac[3], ap[3], bp[3], cp[3];
+// Squared distance from q to the segment ab, in double: the parameter of
+// the nearest point rounds below 2^-50 of the segment, so the distance is
+// within 1e-6 lattice steps of the true one.
+static double distance2_to_segment(const int64_t q[3], const int32_t a[3], const int32_t b[3]) {
+    double ab[3], aq[3], along = 0.0, length2 = 0.0;
     for (size_t i = 0; i < 3; ++i) {
-        ab[i] = b[i] - a[i];
-        ac[i] = c[i] - a[i];
-        ap[i] = p[i] - a[i];
-        bp[i] = p[i] - b[i];
-        cp[i] = p[i] - c[i];
+        ab[i] = double(int64_t(b[i]) - a[i]);
+        aq[i] = double(q[i] - a[i]);
+        along += aq[i] * ab[i];
+        length2 += ab[i] * ab[i];
     }
-    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-    if (d1 <= 0.0 && d2 <= 0.0) return dist2(a);
-    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-    if (d3 >= 0.0 && d4 <= d3) return dist2(b);
-    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-    if (d6 >= 0.0 && d5 <= d6) return dist2(c);
-    double q[3];
-    const double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
-    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
-        const double v = d1 / (d1 - d3);
-        for (size_t i = 0; i < 3; ++i) q[i] = a[i] + v * ab[i];
-    } else if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
-        const double w = d2 / (d2 - d6);
-        for (size_t i = 0; i < 3; ++i) q[i] = a[i] + w * ac[i];
-    } else if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-        const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        for (size_t i = 0; i < 3; ++i) q[i] = b[i] + w * (c[i] - b[i]);
-    } else {
-        const double denom = 1.0 / (va + vb + vc);
-        const double v = vb * denom, w = vc * denom;
-        for (size_t i = 0; i < 3; ++i) q[i] = a[i] + v * ab[i] + w * ac[i];
+    const double t = length2 > 0.0 ? std::clamp(along / length2, 0.0, 1.0) : 0.0;
+    double d2 = 0.0;
+    for (size_t i = 0; i < 3; ++i) {
+        const double gap = aq[i] - t * ab[i];
+        d2 += gap * gap;
     }
-    return dist2(q);
+    return d2;
+}
+
+// Squared distance from the lattice point q to the triangle: the plane's,
+// when q projects inside the triangle (decided exactly: the three signs of
+// n . (edge x (q - start)) in 128-bit integers, |n . (q - a)| too), else the
+// nearest edge's. Robust for slivers, whose closest-point regions rounding
+// would scramble in floating point.
+static double distance2_to_triangle(const int64_t q[3], const ExactTriangle& tri) {
+    bool inside = true;
+    for (size_t e = 0; e < 3 && inside; ++e) {
+        const int32_t* a = tri.v[e];
+        const int32_t* b = tri.v[(e + 1) % 3];
+        const int64_t ab[3] = {int64_t(b[0]) - a[0], int64_t(b[1]) - a[1], int64_t(b[2]) - a[2]};
+        const int64_t aq[3] = {q[0] - a[0], q[1] - a[1], q[2] - a[2]};
+        // |ab|, |aq| < 2^31: the cross product fits 63 bits, its dot with n 126.
+        const int64_t c[3] = {ab[1] * aq[2] - ab[2] * aq[1], ab[2] * aq[0] - ab[0] * aq[2], ab[0] * aq[1] - ab[1] * aq[0]};
+        inside = i128(tri.n[0]) * c[0] + i128(tri.n[1]) * c[1] + i128(tri.n[2]) * c[2] >= 0;
+    }
+    if (inside) {
+        const i128 height = i128(tri.n[0]) * (q[0] - tri.v[0][0]) + i128(tri.n[1]) * (q[1] - tri.v[0][1]) +
+                            i128(tri.n[2]) * (q[2] - tri.v[0][2]);
+        const double n2 = double(tri.n[0]) * double(tri.n[0]) + double(tri.n[1]) * double(tri.n[1]) +
+                          double(tri.n[2]) * double(tri.n[2]);
+        const double h = double(height);
+        return h * h / n2;
+    }
+    return std::min({distance2_to_segment(q, tri.v[0], tri.v[1]), distance2_to_segment(q, tri.v[1], tri.v[2]),
+                     distance2_to_segment(q, tri.v[2], tri.v[0])});
 }
 
 // Half the distance, in lattice steps, from Q to the nearest triangle that
-// does not have Q as a vertex (0 when one passes through Q): the distance
-// in double, its rounding far below the half kept as margin.
+// does not have Q as a vertex, less a step for the roundings (0 when one
+// passes within two steps of Q).
 double ChordTracer::Impl::clearance(const int64_t Q[3]) const {
     if (triangles.empty()) return 0.0;
     const double q[3] = {double(Q[0]), double(Q[1]), double(Q[2])};
@@ -936,7 +947,8 @@ double ChordTracer::Impl::clearance(const int64_t Q[3]) const {
         return sum;
     };
     // Depth-first, the nearer child first.
-    std::vector<std::pair<double, uint32_t>> stack{{box2(nodes[0]), 0u}};
+    thread_local std::vector<std::pair<double, uint32_t>> stack;
+    stack.assign(1, {box2(nodes[0]), 0u});
     while (!stack.empty()) {
         const auto [near2, index] = stack.back();
         stack.pop_back();
@@ -955,16 +967,14 @@ double ChordTracer::Impl::clearance(const int64_t Q[3]) const {
         }
         for (uint32_t k = node.first; k < node.first + node.count; ++k) {
             const ExactTriangle& tri = triangles[k];
-            double v[3][3];
             bool at_vertex = false;
-            for (size_t i = 0; i < 3; ++i) {
+            for (size_t i = 0; i < 3; ++i)
                 at_vertex |= tri.v[i][0] == Q[0] && tri.v[i][1] == Q[1] && tri.v[i][2] == Q[2];
-                for (size_t a = 0; a < 3; ++a) v[i][a] = double(tri.v[i][a]);
-            }
-            if (!at_vertex) best2 = std::min(best2, distance2_to_triangle(q, v[0], v[1], v[2]));
+            if (!at_vertex) best2 = std::min(best2, distance2_to_triangle(Q, tri));
         }
     }
-    return std::isfinite(best2) ? 0.5 * std::sqrt(best2) : double(lattice_half);
+    if (!std::isfinite(best2)) return double(lattice_half);
+    return std::max(0.0, 0.5 * std::sqrt(best2) - 1.0);
 }
 
 std::vector<float> ChordTracer::end_clearances(const Vec3* points, size_t count) const {

@@ -104,9 +104,10 @@ public:
     // bit, sooner (the triangles at each chord's end are ruled out early).
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
              const float* clearances = nullptr) const;
-    // For each point, half the distance from it to the nearest triangle that
-    // does not have it as a vertex (0 for a point on a face; in the
-    // tracer's own units): what fan() may know of targets it meets often.
+    // For each point, a lower bound of half its distance to the nearest
+    // triangle that does not have it as a vertex (half the distance less a
+    // lattice step; 0 for a point on a face; in the tracer's own units):
+    // what fan() may know of targets it meets often.
     std::vector<float> end_clearances(const Vec3* points, size_t count) const;
     // The distance within which a chord counts as lying in a face's plane.
     double surface_tolerance() const;

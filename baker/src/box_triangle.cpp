@@ -164,19 +164,6 @@ Vec3 centroid(const std::vector<Vec3>& poly) {
     return add(o, mul(avg, 1.0 / static_cast<double>(poly.size())));
 }
 
-Vec3 nearest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
-    const Vec3 ab = sub(b, a);
-    const double len2 = dot(ab, ab);
-    if (!(len2 > 0)) return a;
-    const double t = std::min(std::max(dot(sub(p, a), ab) / len2, 0.0), 1.0);
-    return add(a, mul(ab, t));
-}
-
-double distance2(const Vec3& a, const Vec3& b) {
-    const Vec3 d = sub(a, b);
-    return dot(d, d);
-}
-
 // The point of triangle v nearest p: the projection onto its plane when
 // that falls inside, else the nearest point of an edge (which also covers
 // zero-area triangles, whose plane is undefined).
@@ -184,7 +171,7 @@ Vec3 nearest_on_triangle(const Vec3& p, const Vec3 (&v)[3]) {
     Vec3 best = nearest_on_segment(p, v[0], v[1]);
     for (int i = 1; i < 3; ++i) {
         const Vec3 q = nearest_on_segment(p, v[i], v[(i + 1) % 3]);
-        if (distance2(p, q) < distance2(p, best)) best = q;
+        if (distance_squared(p, q) < distance_squared(p, best)) best = q;
     }
     const Vec3 n = cross(sub(v[1], v[0]), sub(v[2], v[0]));
     const double nn = dot(n, n);
@@ -193,7 +180,7 @@ Vec3 nearest_on_triangle(const Vec3& p, const Vec3 (&v)[3]) {
         bool inside = true;
         for (int i = 0; i < 3; ++i)
             inside = inside && dot(cross(sub(v[(i + 1) % 3], v[i]), sub(q, v[i])), n) >= 0;
-        if (inside && distance2(p, q) < distance2(p, best)) best = q;
+        if (inside && distance_squared(p, q) < distance_squared(p, best)) best = q;
     }
     return best;
 }
@@ -225,7 +212,7 @@ Vec3 nearest_to_box(const Local& l) {
     Vec3 best = l.v[0];
     double best_d = std::numeric_limits<double>::infinity();
     auto consider = [&](const Vec3& p) {
-        const double d = distance2(p, clamp_to(p, l.lo, l.hi));
+        const double d = distance_squared(p, clamp_to(p, l.lo, l.hi));
         if (d < best_d) {
             best_d = d;
             best = p;

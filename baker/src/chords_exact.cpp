@@ -882,26 +882,6 @@ void ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, boo
     impl_->fan(origin, targets, count, merged, out, clearances, scratch);
 }
 
-// Squared distance from q to the segment ab, in double: the parameter of
-// the nearest point rounds below 2^-50 of the segment, so the distance is
-// within 1e-6 lattice steps of the true one.
-static double distance2_to_segment(const int64_t q[3], const int32_t a[3], const int32_t b[3]) {
-    double ab[3], aq[3], along = 0.0, length2 = 0.0;
-    for (size_t i = 0; i < 3; ++i) {
-        ab[i] = double(int64_t(b[i]) - a[i]);
-        aq[i] = double(q[i] - a[i]);
-        along += aq[i] * ab[i];
-        length2 += ab[i] * ab[i];
-    }
-    const double t = length2 > 0.0 ? std::clamp(along / length2, 0.0, 1.0) : 0.0;
-    double d2 = 0.0;
-    for (size_t i = 0; i < 3; ++i) {
-        const double gap = aq[i] - t * ab[i];
-        d2 += gap * gap;
-    }
-    return d2;
-}
-
 // Squared distance from the lattice point q to the triangle: the plane's,
 // when q projects inside the triangle (decided exactly: the three signs of
 // n . (edge x (q - start)) in 128-bit integers, |n . (q - a)| too), else the
@@ -926,8 +906,17 @@ static double distance2_to_triangle(const int64_t q[3], const ExactTriangle& tri
         const double h = double(height);
         return h * h / n2;
     }
-    return std::min({distance2_to_segment(q, tri.v[0], tri.v[1]), distance2_to_segment(q, tri.v[1], tri.v[2]),
-                     distance2_to_segment(q, tri.v[2], tri.v[0])});
+    // Lattice coordinates are exact in double; the nearest points round
+    // within 1e-6 lattice steps.
+    const Vec3 p{double(q[0]), double(q[1]), double(q[2])};
+    double best = INFINITY;
+    for (size_t e = 0; e < 3; ++e) {
+        const int32_t* a = tri.v[e];
+        const int32_t* b = tri.v[(e + 1) % 3];
+        const Vec3 va{double(a[0]), double(a[1]), double(a[2])}, vb{double(b[0]), double(b[1]), double(b[2])};
+        best = std::min(best, distance_squared(p, nearest_on_segment(p, va, vb)));
+    }
+    return best;
 }
 
 // Half the distance, in lattice steps, from Q to the nearest triangle that

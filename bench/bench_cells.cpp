@@ -301,7 +301,7 @@ void run_baseline(const std::string& path, uint32_t n, int runs, int slice_step,
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run_bench(int argc, char** argv) {
     const std::string samples = argc > 1 ? argv[1] : "samples";
     const std::string data_dir = argc > 2 ? argv[2] : "build/cgal-data";
     const int runs = argc > 3 ? std::max(1, std::atoi(argv[3])) : 3;
@@ -373,4 +373,9 @@ int main(int argc, char** argv) {
     std::printf("\n");
     for (const std::string& note : notes) std::printf("%s%s", note.c_str(), note.back() == '\n' ? "" : "\n");
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return lucent::bench::bench_main(argc, argv, "bench_cells", "[SAMPLES_DIR=samples] [CGAL_DATA_DIR=build/cgal-data] [RUNS=3]",
+                                     [&] { return run_bench(argc, argv); });
 }

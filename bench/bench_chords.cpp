@@ -147,7 +147,7 @@ struct Scene {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run_bench(int argc, char** argv) {
     const std::string dir = argc > 1 ? argv[1] : "samples";
     const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 3;
     const Scene scenes[] = {{"cube-cavity", 25}, {"torus", 60}, {"bottle", 56}};
@@ -251,4 +251,9 @@ int main(int argc, char** argv) {
     for (const std::string& l : bake_lines) std::printf("  %s\n", l.c_str());
     std::printf("goals: x embree >= 1.5, x cgal >= 40\n");
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return lucent::bench::bench_main(argc, argv, "bench_chords", "[SAMPLES_DIR=samples] [RUNS=3]",
+                                     [&] { return run_bench(argc, argv); });
 }

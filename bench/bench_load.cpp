@@ -10,12 +10,13 @@
 
 #include <tiny_gltf.h>
 
+#include "bench_util.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <functional>
 #include <string>
-#include <sys/resource.h>
 #include <vector>
 
 namespace {
@@ -37,7 +38,7 @@ bool no_images(tinygltf::Image*, const int, std::string*, std::string*, int, int
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run_bench(int argc, char** argv) {
     const std::string dir = argc > 1 ? argv[1] : "samples";
     const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 9;
     std::printf("%-12s %10s %10s %10s %8s %8s\n", "sample", "tinygltf", "load", "check", "load/tg", "check/ld");
@@ -56,8 +57,11 @@ int main(int argc, char** argv) {
         std::printf("%-12s %9.2fms %9.2fms %9.2fms %7.2fx %7.2fx\n", name, base * 1e3, load * 1e3, check * 1e3,
                     load / base, check / load);
     }
-    rusage ru{};
-    getrusage(RUSAGE_SELF, &ru);
-    std::printf("peak RSS: %.1f MiB (medians of %d runs)\n", ru.ru_maxrss / 1024.0, runs);
+    std::printf("peak RSS: %.1f MiB (medians of %d runs)\n", lucent::bench::peak_rss_mib(), runs);
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return lucent::bench::bench_main(argc, argv, "bench_load", "[SAMPLES_DIR=samples] [RUNS=9]",
+                                     [&] { return run_bench(argc, argv); });
 }

@@ -302,7 +302,7 @@ void run(const Table& t, int runs) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run_bench(int argc, char** argv) {
     std::string samples = "samples";
     int runs = 3;
     bool quick = false;
@@ -325,4 +325,10 @@ int main(int argc, char** argv) {
         return 1;
     }
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return lucent::bench::bench_main(argc, argv, "bench_lut",
+                                     "[--quick] [--no-baselines] [--write DIR] [SAMPLES_DIR=samples] [RUNS=3]",
+                                     [&] { return run_bench(argc, argv); });
 }

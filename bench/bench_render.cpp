@@ -40,7 +40,7 @@ std::string baked(const std::string& samples, const std::string& work, const std
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run_bench(int argc, char** argv) {
     if (argc < 3) {
         std::fprintf(stderr, "usage: bench_render SAMPLES_DIR WORK_DIR [runs] [frames]\n");
         return 1;
@@ -75,4 +75,9 @@ int main(int argc, char** argv) {
     }
     std::printf("  peak RSS %.0f MiB\n", bench::peak_rss_mib());
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return lucent::bench::bench_main(argc, argv, "bench_render", "SAMPLES_DIR WORK_DIR [RUNS=3] [FRAMES=15]",
+                                     [&] { return run_bench(argc, argv); });
 }

@@ -1,10 +1,13 @@
-// What the benchmarks share: the median of repeated timings and this
-// process's peak RSS.
+// What the benchmarks share: the median of repeated timings, this
+// process's peak RSS, and the entry point's handling of --help and errors.
 #pragma once
 
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <exception>
 #include <vector>
 
 namespace lucent::bench {
@@ -22,6 +25,26 @@ inline double peak_rss_mib() {
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
     return double(u.ru_maxrss) / 1024.0;
+}
+
+// A benchmark's main(): -h or --help prints "usage: NAME USAGE" and returns
+// 0 without running; otherwise run(), whose exceptions (a samples folder
+// that is not there, say) become "NAME: message" on stderr and exit code 1
+// instead of an abort.
+template <class Run>
+int bench_main(int argc, char** argv, const char* name, const char* usage, Run&& run) {
+    for (int a = 1; a < argc; ++a)
+        if (std::strcmp(argv[a], "-h") == 0 || std::strcmp(argv[a], "--help") == 0) {
+            std::printf("usage: %s %s\n", name, usage);
+            return 0;
+        }
+    try {
+        return run();
+    } catch (const std::exception& e) {
+        std::fflush(stdout);
+        std::fprintf(stderr, "%s: %s\n", name, e.what());
+        return 1;
+    }
 }
 
 }  // namespace lucent::bench

@@ -171,6 +171,12 @@ int shift_side(const int64_t n[3]) {
     return n[0] != 0 ? sign_of(n[0]) : n[1] != 0 ? sign_of(n[1]) : sign_of(n[2]);
 }
 
+bool has_vertex(const ExactTriangle& tri, const int64_t P[3]) {
+    for (size_t v = 0; v < 3; ++v)
+        if (tri.v[v][0] == P[0] && tri.v[v][1] == P[1] && tri.v[v][2] == P[2]) return true;
+    return false;
+}
+
 struct LineCrossing {
     double t;
     int16_t delta;  // change of the winding number, going with t
@@ -193,9 +199,17 @@ struct Ray {
     // every triangle without the end as a vertex lies farther from it than
     // 2 eta |d| (ChordTracer::end_clearances()). 1 when that is not known.
     float end_scale = 1.0f;
+    // Where the box tests start: the chord meets no triangle without the
+    // origin as a vertex before t = 2 start_clearance / |d| (the origin's
+    // Impl::clearance(): every such triangle lies farther than twice it),
+    // and those with it are decided before the traversal, for every chord
+    // (ring_crossings()). Starting at half that t leaves room for the float
+    // slab test, whose rounding the boxes' widening covers as before.
+    // A little before 0 when the clearance is below a step.
+    float t_start = -1e-3f;
 
     // Ready for a traversal along d, with nothing found yet.
-    void aim(int64_t x, int64_t y, int64_t z, float end_clearance = 0.0f) {
+    void aim(int64_t x, int64_t y, int64_t z, float end_clearance = 0.0f, double start_clearance = 0.0) {
         d[0] = x;
         d[1] = y;
         d[2] = z;
@@ -207,6 +221,7 @@ struct Ray {
         on_face.clear();
         const double length = std::sqrt(df[0] * df[0] + df[1] * df[1] + df[2] * df[2]);
         end_scale = length > 0.0 ? float(1.0 - std::min(0.5, double(end_clearance) / length)) : 1.0f;
+        t_start = start_clearance >= 1.0 && length > 0.0 ? float(std::min(1.0, start_clearance / length)) : -1e-3f;
     }
 };
 
@@ -345,6 +360,7 @@ struct StackEntry {
 struct FanScratch {
     std::vector<StackEntry> stack;
     Ray rays[packet];
+    std::vector<uint32_t> ring;  // the triangles with the origin as a vertex (Impl::origin_ring())
     std::vector<Interval> inside;
     std::vector<int> winding;
     std::vector<int> start_winding;
@@ -374,7 +390,9 @@ struct ChordTracer::Impl {
 #if LUCENT_CHORDS_AVX2
     void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count) const;
 #endif
-    void start_winding(const int64_t P[3], FanScratch& s) const;
+    void origin_ring(const int64_t P[3], std::vector<uint32_t>& ring) const;
+    void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
+    void start_winding(const int64_t P[3], FanScratch& s, double start_clearance) const;
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
              FanScratch& s) const;
     double clearance(const int64_t Q[3]) const;
@@ -643,6 +661,31 @@ struct LeafVisit {
     alignas(16) float reach[4];        // -inf: no plane test; +inf: no triangle (or one decided elsewhere)
 };
 
+// A visit's set-up of a leaf's lanes against the origin o (in float): edge
+// 2's m and e, and each plane's dp = n . o - n . a, the origin's signed
+// distance to it times |n| (-num). Off the plane (|num| > 4 |n|), reach is
+// a lower bound of |num| less 3e-4 of it: a chord whose bound of
+// sign(num) n . d falls below it meets the plane before the start or past
+// the end (t > 1). Returns the lanes of the first `count` whose plane may
+// pass near o (|dp| <= plane_near), to be decided in double; lanes past
+// `count` hold no triangle and get reach = +inf.
+inline uint32_t begin_visit(const LeafFilter& f, const float o[3], uint32_t count, LeafVisit& visit) {
+    uint32_t near = 0;
+    for (uint32_t k = 0; k < leaf_size; ++k) {
+        for (size_t a = 0; a < 3; ++a) {
+            visit.m2[a][k] = f.n[a][k] - f.m[0][a][k] - f.m[1][a][k];
+            visit.e2[a][k] = -(f.e[0][a][k] + f.e[1][a][k]);
+        }
+        const float dp = f.n[0][k] * o[0] + f.n[1][k] * o[1] + f.n[2][k] * o[2] - f.offset[k];
+        const float toward = dp < 0.0f ? 1.0f : -1.0f;  // the sign of num
+        for (size_t a = 0; a < 3; ++a) visit.toward_n[a][k] = toward * f.n[a][k];
+        visit.reach[k] = (std::fabs(dp) - f.plane_error[k]) * 0.9997f;
+        near |= uint32_t(std::fabs(dp) <= f.plane_near[k]) << k;
+    }
+    for (uint32_t k = count; k < leaf_size; ++k) visit.reach[k] = INFINITY;  // no triangle
+    return near & ((1u << count) - 1);
+}
+
 inline LaneMasks filter_leaf(const LeafFilter& f, const LeafVisit& visit, const float d[3], const float w[3],
                              float dn, float wn, float end_scale) {
 #if defined(__SSE2__)
@@ -749,7 +792,10 @@ inline LaneMasks filter_leaf(const LeafFilter& f, const LeafVisit& visit, const 
 #pragma GCC pop_options
 #endif
 
+// The rays' crossings of the triangles in s.ring (those with P as a vertex),
+// then the traversal for every other triangle.
 void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count) const {
+    ring_crossings(P, s, count);
 #if LUCENT_CHORDS_AVX2
     if (use_avx2) {
         traverse_avx2(P, s, count);
@@ -759,14 +805,73 @@ void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count
     traverse_baseline(P, s, count);
 }
 
+// The triangles with P as a vertex, in index order: every chord from P meets
+// their planes at t = 0. A point query (the widened float boxes hold their
+// vertices' lattice points, which float rounds by at most 32 steps).
+void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<uint32_t>& ring) const {
+    ring.clear();
+    if (nodes.empty()) return;
+    const float p[3] = {float(P[0]), float(P[1]), float(P[2])};
+    thread_local std::vector<uint32_t> stack;  // depth-first
+    stack.assign(1, 0u);
+    while (!stack.empty()) {
+        const Node& node = nodes[stack.back()];
+        stack.pop_back();
+        bool inside = true;
+        for (size_t a = 0; a < 3; ++a) inside &= node.lo[a] <= p[a] && p[a] <= node.hi[a];
+        if (!inside) continue;
+        if (node.count == 0) {
+            stack.push_back(node.first + 1);
+            stack.push_back(node.first);
+            continue;
+        }
+        for (uint32_t k = node.first; k < node.first + node.count; ++k)
+            if (has_vertex(triangles[k], P)) ring.push_back(k);
+    }
+    std::sort(ring.begin(), ring.end());
+}
+
+// The crossings of rays [0, count) with the triangles of s.ring, at t = 0,
+// and their pieces in those triangles where they lie in the plane: decided
+// exactly by origin_vertex_side(), from the triangle's other two vertices,
+// so the traversal skips these triangles (and, past the origin's
+// clearance, the boxes around it).
+void ChordTracer::Impl::ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const {
+    const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
+    const double tolerance = surface_steps;
+    for (const uint32_t k : s.ring) {
+        const ExactTriangle& tri = triangles[k];
+        const TrianglePlane& plane = planes[k];
+        size_t v = 0;
+        while (tri.v[v][0] != P[0] || tri.v[v][1] != P[1] || tri.v[v][2] != P[2]) ++v;
+        int64_t B[3], C[3];
+        for (size_t a = 0; a < 3; ++a) {
+            B[a] = int64_t(tri.v[(v + 1) % 3][a]) - P[a];
+            C[a] = int64_t(tri.v[(v + 2) % 3][a]) - P[a];
+        }
+        // The origin is a vertex, so dp is 0 up to the rounding of
+        // n . (vertex - v0): the same expressions as the traversal's.
+        const double dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
+        for (size_t r = 0; r < count; ++r) {
+            Ray& ray = s.rays[r];
+            int side0;
+            if (origin_vertex_side(tri, plane.nf, ray.d, ray.df, ray.dabs, B, C, side0))
+                ray.crossings.push_back(LineCrossing{0.0, int16_t(-side0), tri.medium});
+            const int64_t* d = ray.d;
+            const double dq = dp + plane.nf[0] * double(d[0]) + plane.nf[1] * double(d[1]) + plane.nf[2] * double(d[2]);
+            if (std::fabs(dq) <= tolerance * plane.n_length) add_face_overlap(tri, P, d, ray);
+        }
+    }
+}
+
 // The winding number of each medium at the (shifted) origin P: minus the
-// sum of the crossings of a ray from P to past every triangle.
-void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s) const {
+// sum of the crossings of a ray from P to past every triangle. s.ring is P's.
+void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, double start_clearance) const {
     Ray& ray = s.rays[0];
     // Straight up to the lattice's top face, past every triangle (the grid
     // maps within 0.99 of it, so no crossing lies at the ray's end, t = 1,
     // which the traversal leaves out).
-    ray.aim(0, 0, int64_t(lattice_half) - P[2]);
+    ray.aim(0, 0, int64_t(lattice_half) - P[2], 0.0f, start_clearance);
     s.start_winding.assign(media, 0);
     if (ray.d[2] <= 0 || triangles.empty()) return;
     traverse(P, s, 1);
@@ -780,12 +885,15 @@ void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t coun
     if (triangles.empty() || count == 0) return;
     const auto Po = lattice.snap(origin);
     const int64_t P[3] = {Po[0], Po[1], Po[2]};
-    start_winding(P, s);
+    origin_ring(P, s.ring);
+    const double start_clearance = clearance(P);
+    start_winding(P, s, start_clearance);
     for (size_t first = 0; first < count; first += packet) {
         const size_t n = std::min(packet, count - first);
         for (size_t r = 0; r < n; ++r) {
             const auto Q = lattice.snap(targets[first + r]);
-            s.rays[r].aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[first + r] : 0.0f);
+            s.rays[r].aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[first + r] : 0.0f,
+                          start_clearance);
         }
         traverse(P, s, n);
         for (size_t r = 0; r < n; ++r) {

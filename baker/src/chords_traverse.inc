@@ -3,9 +3,11 @@
 // operations (SSE2, AVX2, or a single float), LUCENT_TRAVERSE the function's
 // name. It collects, for each of the first `count` rays of s (all from P),
 // the crossings of its chord P + t d (t in (0, 1]) by the shifted line, and
-// the pieces of it lying in a face. t > 0 is decided exactly; crossings at
-// t >= 1 are left out (they change nothing before the end; the sweep clips
-// to [0, 1]). Only the box tests depend on the width (the leaves' filter,
+// the pieces of it lying in a face, for every triangle without P as a
+// vertex (ring_crossings() has done those; each ray's t_start, past P's
+// clearance, keeps the box tests away from them). t > 0 is decided
+// exactly; crossings at t >= 1 are left out (they change nothing before
+// the end; the sweep clips to [0, 1]). Only the box tests depend on the width (the leaves' filter,
 // filter_leaf(), is four lanes in both builds), and only conservatively:
 // every decision is the exact path's, so all builds give the same result to
 // the bit. The macros are undefined at the end, ready for the next width.
@@ -16,6 +18,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     alignas(32) float dir[3][packet];  // d rounded, for the triangle filter
     alignas(32) float mom[3][packet];  // P x d rounded: the line's moment
     alignas(32) float dir_norm[packet], mom_norm[packet];
+    alignas(32) float t_start[packet];  // Ray::t_start: the box tests' start
     for (size_t r = 0; r < packet; ++r) {
         const int64_t* d = s.rays[r < count ? r : 0].d;
         // |P| <= 2^29 and |d| <= 2^30: P x d fits 61 bits, exactly.
@@ -29,13 +32,14 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             w2 += double(w[a]) * double(w[a]);
         }
         dir_norm[r] = float(std::sqrt(d2));
+        t_start[r] = s.rays[r < count ? r : 0].t_start;
         mom_norm[r] = float(std::sqrt(w2));
     }
     const float margin = 1e-3f;
     const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;
     const double tolerance = surface_steps;
     const size_t used_groups = (count + LW - 1) / LW;
-    const LV t_lo = L_SET1(-margin), t_hi = L_SET1(1.0f + margin);
+    const LV t_hi = L_SET1(1.0f + margin);
     // Depth-first: at most one pending sibling per level.
     if (s.stack.size() < 3 * max_depth + 8) s.stack.resize(3 * max_depth + 8);
     StackEntry* stack = s.stack.data();
@@ -56,7 +60,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             const LV ay = L_MUL(ly, iy), by = L_MUL(hy, iy);
             const LV az = L_MUL(lz, iz), bz = L_MUL(hz, iz);
             const LV tmin = L_MAX(L_MAX(L_MIN(ax, bx), L_MIN(ay, by)),
-                                           L_MAX(L_MIN(az, bz), t_lo));
+                                           L_MAX(L_MIN(az, bz), L_LOAD(t_start + g * LW)));
             const LV tmax = L_MIN(L_MIN(L_MAX(ax, bx), L_MAX(ay, by)),
                                            L_MIN(L_MAX(az, bz), t_hi));
             mask |= uint32_t(L_MOVEMASK(L_CMPLE(tmin, tmax))) << (g * LW);
@@ -69,31 +73,10 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         const uint32_t count_in_leaf = count_and_number & 7;
         const LeafFilter& f = filters[count_and_number >> 3];
         LeafVisit visit;
-        // Each lane's plane against the origin: dp = -num, the origin's
-        // signed distance to the plane times |n|, first in float. Off the
-        // plane (|num| > 4 |n|), reach is a lower bound of |num| less 3e-4
-        // of it: a chord whose bound of sign(num) n . d falls below it meets
-        // the plane before the start or past the end (t > 1). Lanes near the
-        // plane in float are decided in double, on the triangle; those with
-        // the origin as a vertex (every chord of the fan meets them, at
-        // t = 0) skip the filter: origin_vertex_side() decides them, from
-        // their other two vertices.
-        uint32_t near = 0;
-        for (uint32_t k = 0; k < leaf_size; ++k) {
-            for (size_t a = 0; a < 3; ++a) {
-                visit.m2[a][k] = f.n[a][k] - f.m[0][a][k] - f.m[1][a][k];
-                visit.e2[a][k] = -(f.e[0][a][k] + f.e[1][a][k]);
-            }
-            const float dp = f.n[0][k] * o[0] + f.n[1][k] * o[1] + f.n[2][k] * o[2] - f.offset[k];
-            const float toward = dp < 0.0f ? 1.0f : -1.0f;  // the sign of num
-            for (size_t a = 0; a < 3; ++a) visit.toward_n[a][k] = toward * f.n[a][k];
-            visit.reach[k] = (std::fabs(dp) - f.plane_error[k]) * 0.9997f;
-            near |= uint32_t(std::fabs(dp) <= f.plane_near[k]) << k;
-        }
-        for (uint32_t k = count_in_leaf; k < leaf_size; ++k) visit.reach[k] = INFINITY;  // no triangle
-        near &= (1u << count_in_leaf) - 1;
-        uint32_t at_origin = 0;
-        int64_t origin_next[leaf_size][2][3];  // B, C
+        // Lanes near the origin's plane in float are decided in double, on
+        // the triangle; those with the origin as a vertex were decided for
+        // every ray before the traversal (origin_ring()) and are skipped.
+        const uint32_t near = begin_visit(f, o, count_in_leaf, visit);
         for (uint32_t kk = near; kk != 0; kk &= kk - 1) {
             const uint32_t k = uint32_t(__builtin_ctz(kk));
             const ExactTriangle& tri = triangles[first + k];
@@ -104,13 +87,9 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             for (size_t a = 0; a < 3; ++a) visit.toward_n[a][k] = toward * f.n[a][k];
             visit.reach[k] = start_on_plane ? -INFINITY : float(std::fabs(dp) * 0.9997);
             if (!start_on_plane) continue;
-            for (size_t v = 0; v < 3; ++v) {
-                if (tri.v[v][0] != P[0] || tri.v[v][1] != P[1] || tri.v[v][2] != P[2]) continue;
-                at_origin |= 1u << k;
-                visit.reach[k] = INFINITY;
-                for (size_t u = 0; u < 2; ++u)
-                    for (size_t a = 0; a < 3; ++a) origin_next[k][u][a] = int64_t(tri.v[(v + 1 + u) % 3][a]) - P[a];
-                break;
+            if (has_vertex(tri, P)) {
+                visit.reach[k] = INFINITY;  // in s.ring: ring_crossings() decided it
+                continue;
             }
             // The chords that lie in the plane (within the tolerance): their
             // part over the triangle counts, crossed or not.
@@ -136,14 +115,6 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             const float w[3] = {mom[0][r], mom[1][r], mom[2][r]};
             const LaneMasks lanes = filter_leaf(f, visit, d, w, dir_norm[r], mom_norm[r], s.rays[r].end_scale);
             Ray& ray = s.rays[r];
-            for (uint32_t kk = at_origin; kk != 0; kk &= kk - 1) {
-                const uint32_t k = uint32_t(__builtin_ctz(kk));
-                const ExactTriangle& tri = triangles[first + k];
-                int side0;
-                if (origin_vertex_side(tri, planes[first + k].nf, ray.d, ray.df, ray.dabs, origin_next[k][0],
-                                       origin_next[k][1], side0))
-                    ray.crossings.push_back(LineCrossing{0.0, int16_t(-side0), tri.medium});
-            }
             for (uint32_t kk = lanes.keep; kk != 0; kk &= kk - 1) {
                 const uint32_t k = uint32_t(__builtin_ctz(kk));
                 const ExactTriangle& tri = triangles[first + k];

@@ -306,13 +306,15 @@ bool origin_vertex_side(const ExactTriangle& tri, const double nf[3], const int6
 // (each product rounds below 2^-52 of itself), else in 128-bit integers;
 // num is the triangle's, so when it is not clear its exact value is found
 // once, for every chord of the packet (the origin on the plane: num == 0).
+// Set by init() (no default member values: the traversal keeps one per leaf
+// lane and initializes only those a chord reaches).
 struct CrossingPlane {
-    double nf[3] = {};  // n rounded, as TrianglePlane's
-    double num_f = 0, num_bound = 0;
-    bool num_clear = false;
-    int num_sign = 0;      // exact, once have_exact
-    double num_exact = 0;  // double(num), once have_exact
-    bool have_exact = false;  // num_sign and num_exact are set
+    double nf[3];  // n rounded, as TrianglePlane's
+    double num_f, num_bound;
+    bool num_clear;
+    int num_sign;       // exact, once have_exact
+    double num_exact;   // double(num), once have_exact
+    bool have_exact;    // num_sign and num_exact are set
     void init(const ExactTriangle& tri, const int64_t V[3][3]) {
         have_exact = false;
         for (size_t a = 0; a < 3; ++a) nf[a] = double(tri.n[a]);

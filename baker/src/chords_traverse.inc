@@ -38,7 +38,6 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     const float margin = 1e-3f;
     const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;
     const double tolerance = surface_steps;
-    const size_t used_groups = (count + LW - 1) / LW;
     const LV t_hi = L_SET1(1.0f + margin);
     // Depth-first: at most one pending sibling per level.
     if (s.stack.size() < 3 * max_depth + 8) s.stack.resize(3 * max_depth + 8);
@@ -50,7 +49,9 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         const LV lx = L_SET1(x0 - o[0]), hx = L_SET1(x1 - o[0]);
         const LV ly = L_SET1(y0 - o[1]), hy = L_SET1(y1 - o[1]);
         const LV lz = L_SET1(z0 - o[2]), hz = L_SET1(z1 - o[2]);
-        for (size_t g = 0; g < used_groups; ++g) {
+        // Every group, even past `count` (those lanes repeat ray 0 and are
+        // masked off): a fixed trip count the compiler unrolls.
+        for (size_t g = 0; g < packet / LW; ++g) {
             // With eight lanes, every group, empty or not: a test costs less
             // than the mispredicted branch that would skip it (measured).
             if (LW < 8 && ((in >> (g * LW)) & LW_MASK) == 0) continue;
@@ -125,21 +126,24 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
                     x.plane.init(tri, x.V);
                     x.ready = true;
                 }
-                // A triangle with the chord's end as a vertex: its plane
-                // holds the end, so the line meets it at t = 1 exactly (or
-                // lies in it), which changes no part of the chord.
-                const int64_t* d = ray.d;
-                // (One branch: the comparisons' bits combined.)
-                const bool end_vertex = ((x.V[0][0] ^ d[0]) | (x.V[0][1] ^ d[1]) | (x.V[0][2] ^ d[2])) == 0 ||
-                                        ((x.V[1][0] ^ d[0]) | (x.V[1][1] ^ d[1]) | (x.V[1][2] ^ d[2])) == 0 ||
-                                        ((x.V[2][0] ^ d[0]) | (x.V[2][1] ^ d[1]) | (x.V[2][2] ^ d[2])) == 0;
-                if (end_vertex) continue;
                 // Where the line meets the plane first (cheaper than the
                 // sides): a crossing at or past the end (t >= 1) changes no
                 // part of the chord before it.
                 double t;
                 if (!x.plane.after_start(tri, x.V, ray, t)) continue;
                 if (t >= 1.0) continue;
+                // A triangle with the chord's end as a vertex: its plane
+                // holds the end, so the line meets it at t = 1 exactly (or
+                // lies in it), which changes no part of the chord; t above
+                // is num / n . d rounded, which can fall below 1. (Checked
+                // after t, which drops most of them: with end clearances
+                // the filter has dropped all but those in the chord's plane.
+                // One branch: the comparisons' bits combined.)
+                const int64_t* d = ray.d;
+                const bool end_vertex = ((x.V[0][0] ^ d[0]) | (x.V[0][1] ^ d[1]) | (x.V[0][2] ^ d[2])) == 0 ||
+                                        ((x.V[1][0] ^ d[0]) | (x.V[1][1] ^ d[1]) | (x.V[1][2] ^ d[2])) == 0 ||
+                                        ((x.V[2][0] ^ d[0]) | (x.V[2][1] ^ d[1]) | (x.V[2][2] ^ d[2])) == 0;
+                if (end_vertex) continue;
                 int side0 = (lanes.pos >> k) & 1 ? 1 : (lanes.neg >> k) & 1 ? -1 : 0;
                 if (side0 == 0) {
                     if (!x.have_X) {

@@ -139,6 +139,9 @@ constexpr uint32_t leaf_size = 4;
 // float, whose rounding of a slab distance is below 2^-22 of the lattice's
 // size (256 steps); a generous margin keeps it conservative.
 constexpr float box_margin = 8192.0f;
+// The box tests' t range, [-box_t_margin, 1 + box_t_margin] unless a ray's
+// start says more (Ray::t_start).
+constexpr float box_t_margin = 1e-3f;
 
 // Half the surface area of a box: the cost the SAH build and the collapse
 // to wide nodes weigh boxes by.
@@ -199,17 +202,21 @@ struct Ray {
     // every triangle without the end as a vertex lies farther from it than
     // 2 eta |d| (ChordTracer::end_clearances()). 1 when that is not known.
     float end_scale = 1.0f;
-    // Where the box tests start: the chord meets no triangle without the
-    // origin as a vertex before t = 2 start_clearance / |d| (the origin's
-    // Impl::clearance(): every such triangle lies farther than twice it),
-    // and those with it are decided before the traversal, for every chord
-    // (ring_crossings()). Starting at half that t leaves room for the float
-    // slab test, whose rounding the boxes' widening covers as before.
-    // A little before 0 when the clearance is below a step.
-    float t_start = -1e-3f;
+    // Where the box tests start. The triangles with the origin as a vertex
+    // are decided before the traversal, for every chord (ring_crossings());
+    // every other one lies farther from the origin than twice its clearance
+    // (Impl::clearance(), start_clearance here), so the chord crosses none
+    // before t = 2 start_clearance / |d|, and half that absorbs t_start's
+    // rounding to float. A piece of the chord in a face can begin nearer
+    // (the on-plane tolerance puts it up to 7 steps off its triangle, 17
+    // from the triangle at t_start when it ends before t_start), which the
+    // boxes' widening by 8192 steps covers, as it covers the slab test's
+    // rounding (below 300 steps). -box_t_margin when the clearance is below
+    // a step.
+    float t_start = -box_t_margin;
 
     // Ready for a traversal along d, with nothing found yet.
-    void aim(int64_t x, int64_t y, int64_t z, float end_clearance = 0.0f, double start_clearance = 0.0) {
+    void aim(int64_t x, int64_t y, int64_t z, float end_clearance, double start_clearance) {
         d[0] = x;
         d[1] = y;
         d[2] = z;
@@ -221,7 +228,7 @@ struct Ray {
         on_face.clear();
         const double length = std::sqrt(df[0] * df[0] + df[1] * df[1] + df[2] * df[2]);
         end_scale = length > 0.0 ? float(1.0 - std::min(0.5, double(end_clearance) / length)) : 1.0f;
-        t_start = start_clearance >= 1.0 && length > 0.0 ? float(std::min(1.0, start_clearance / length)) : -1e-3f;
+        t_start = start_clearance >= 1.0 && length > 0.0 ? float(std::min(1.0, start_clearance / length)) : -box_t_margin;
     }
 };
 
@@ -251,6 +258,15 @@ void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_
         }
     }
     if (t1 > t0) s.on_face.push_back(Interval{t0, t1, tri.medium});
+}
+
+// The chord's piece in the triangle when it lies in the plane within the
+// tolerance: dp is the origin's n . P - n . a in double (TrianglePlane),
+// dq the end's.
+void add_if_in_plane(const ExactTriangle& tri, const TrianglePlane& plane, double dp, const int64_t P[3], Ray& ray) {
+    const int64_t* d = ray.d;
+    const double dq = dp + plane.nf[0] * double(d[0]) + plane.nf[1] * double(d[1]) + plane.nf[2] * double(d[2]);
+    if (std::fabs(dq) <= surface_steps * plane.n_length) add_face_overlap(tri, P, d, ray);
 }
 
 
@@ -807,9 +823,10 @@ void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count
     traverse_baseline(P, s, count);
 }
 
-// The triangles with P as a vertex, in index order: every chord from P meets
-// their planes at t = 0. A point query (the widened float boxes hold their
-// vertices' lattice points, which float rounds by at most 32 steps).
+// The triangles with P as a vertex (in the traversal's order, a fixed one):
+// every chord from P meets their planes at t = 0. A point query: a node's
+// float box holds its vertices' lattice points rounded to float, rounding
+// being monotonic.
 void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<uint32_t>& ring) const {
     ring.clear();
     if (nodes.empty()) return;
@@ -830,7 +847,6 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<uint32_t>& r
         for (uint32_t k = node.first; k < node.first + node.count; ++k)
             if (has_vertex(triangles[k], P)) ring.push_back(k);
     }
-    std::sort(ring.begin(), ring.end());
 }
 
 // The crossings of rays [0, count) with the triangles of s.ring, at t = 0,
@@ -840,7 +856,6 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<uint32_t>& r
 // clearance, the boxes around it).
 void ChordTracer::Impl::ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const {
     const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
-    const double tolerance = surface_steps;
     for (const uint32_t k : s.ring) {
         const ExactTriangle& tri = triangles[k];
         const TrianglePlane& plane = planes[k];
@@ -859,9 +874,7 @@ void ChordTracer::Impl::ring_crossings(const int64_t P[3], FanScratch& s, size_t
             int side0;
             if (origin_vertex_side(tri, plane.nf, ray.d, ray.df, ray.dabs, B, C, side0))
                 ray.crossings.push_back(LineCrossing{0.0, int16_t(-side0), tri.medium});
-            const int64_t* d = ray.d;
-            const double dq = dp + plane.nf[0] * double(d[0]) + plane.nf[1] * double(d[1]) + plane.nf[2] * double(d[2]);
-            if (std::fabs(dq) <= tolerance * plane.n_length) add_face_overlap(tri, P, d, ray);
+            add_if_in_plane(tri, plane, dp, P, ray);
         }
     }
 }
@@ -888,7 +901,10 @@ void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t coun
     const auto Po = lattice.snap(origin);
     const int64_t P[3] = {Po[0], Po[1], Po[2]};
     origin_ring(P, s.ring);
-    const double start_clearance = clearance(P);
+    // The nearest-triangle query costs what the box start saves on about
+    // fifty chords (a single thickness() was 30% slower with it): below
+    // that, no box start. Either way the same bits.
+    const double start_clearance = count >= 64 ? clearance(P) : 0.0;
     start_winding(P, s, start_clearance);
     for (size_t first = 0; first < count; first += packet) {
         const size_t n = std::min(packet, count - first);
@@ -1066,10 +1082,7 @@ double ChordTracer::Impl::clearance(const int64_t Q[3]) const {
         }
         for (uint32_t k = node.first; k < node.first + node.count; ++k) {
             const ExactTriangle& tri = triangles[k];
-            bool at_vertex = false;
-            for (size_t i = 0; i < 3; ++i)
-                at_vertex |= tri.v[i][0] == Q[0] && tri.v[i][1] == Q[1] && tri.v[i][2] == Q[2];
-            if (!at_vertex) best2 = std::min(best2, distance2_to_triangle(Q, tri));
+            if (!has_vertex(tri, Q)) best2 = std::min(best2, distance2_to_triangle(Q, tri));
         }
     }
     if (!std::isfinite(best2)) return double(lattice_half);

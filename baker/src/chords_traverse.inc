@@ -4,10 +4,11 @@
 // name. It collects, for each of the first `count` rays of s (all from P),
 // the crossings of its chord P + t d (t in (0, 1]) by the shifted line, and
 // the pieces of it lying in a face, for every triangle without P as a
-// vertex (ring_crossings() has done those; each ray's t_start, past P's
-// clearance, keeps the box tests away from them). t > 0 is decided
-// exactly; crossings at t >= 1 are left out (they change nothing before
-// the end; the sweep clips to [0, 1]). Only the box tests depend on the width (the leaves' filter,
+// vertex (ring_crossings() has done those; each ray's box tests start at
+// its t_start, past P's clearance, which spares it the leaves at P once
+// the clearance exceeds their boxes' widening). t > 0 is decided exactly;
+// crossings at t >= 1 are left out (they change nothing before the end;
+// the sweep clips to [0, 1]). Only the box tests depend on the width (the leaves' filter,
 // filter_leaf(), is four lanes in both builds), and only conservatively:
 // every decision is the exact path's, so all builds give the same result to
 // the bit. The macros are undefined at the end, ready for the next width.
@@ -35,36 +36,40 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         t_start[r] = s.rays[r < count ? r : 0].t_start;
         mom_norm[r] = float(std::sqrt(w2));
     }
-    const float margin = 1e-3f;
     const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;
     const double tolerance = surface_steps;
-    const LV t_hi = L_SET1(1.0f + margin);
+    const bool one_group = count <= LW;
+    const LV t_hi = L_SET1(1.0f + box_t_margin);
     // Depth-first: at most one pending sibling per level.
     if (s.stack.size() < 3 * max_depth + 8) s.stack.resize(3 * max_depth + 8);
     StackEntry* stack = s.stack.data();
     size_t top = 0;
-    // The rays of `in` whose chord meets the node's box.
+    // The rays of `in` whose chord meets the node's box: group g's lanes.
+    auto group_mask = [&](size_t g, const LV& lx, const LV& hx, const LV& ly, const LV& hy, const LV& lz,
+                          const LV& hz) {
+        const LV ix = L_LOAD(inv[0] + g * LW), iy = L_LOAD(inv[1] + g * LW), iz = L_LOAD(inv[2] + g * LW);
+        const LV ax = L_MUL(lx, ix), bx = L_MUL(hx, ix);
+        const LV ay = L_MUL(ly, iy), by = L_MUL(hy, iy);
+        const LV az = L_MUL(lz, iz), bz = L_MUL(hz, iz);
+        const LV tmin = L_MAX(L_MAX(L_MIN(ax, bx), L_MIN(ay, by)), L_MAX(L_MIN(az, bz), L_LOAD(t_start + g * LW)));
+        const LV tmax = L_MIN(L_MIN(L_MAX(ax, bx), L_MAX(ay, by)), L_MIN(L_MAX(az, bz), t_hi));
+        return uint32_t(L_MOVEMASK(L_CMPLE(tmin, tmax)));
+    };
     auto box_mask = [&](float x0, float y0, float z0, float x1, float y1, float z1, uint32_t in) {
-        uint32_t mask = 0;
         const LV lx = L_SET1(x0 - o[0]), hx = L_SET1(x1 - o[0]);
         const LV ly = L_SET1(y0 - o[1]), hy = L_SET1(y1 - o[1]);
         const LV lz = L_SET1(z0 - o[2]), hz = L_SET1(z1 - o[2]);
-        // Every group, even past `count` (those lanes repeat ray 0 and are
-        // masked off): a fixed trip count the compiler unrolls.
+        // One group for a single vector of rays (the start's winding, a
+        // lone chord); else every group, even past `count` (those lanes
+        // repeat ray 0 and are masked off): a fixed trip count the compiler
+        // unrolls.
+        if (one_group) return group_mask(0, lx, hx, ly, hy, lz, hz) & in;
+        uint32_t mask = 0;
         for (size_t g = 0; g < packet / LW; ++g) {
             // With eight lanes, every group, empty or not: a test costs less
             // than the mispredicted branch that would skip it (measured).
             if (LW < 8 && ((in >> (g * LW)) & LW_MASK) == 0) continue;
-            const LV ix = L_LOAD(inv[0] + g * LW), iy = L_LOAD(inv[1] + g * LW),
-                         iz = L_LOAD(inv[2] + g * LW);
-            const LV ax = L_MUL(lx, ix), bx = L_MUL(hx, ix);
-            const LV ay = L_MUL(ly, iy), by = L_MUL(hy, iy);
-            const LV az = L_MUL(lz, iz), bz = L_MUL(hz, iz);
-            const LV tmin = L_MAX(L_MAX(L_MIN(ax, bx), L_MIN(ay, by)),
-                                           L_MAX(L_MIN(az, bz), L_LOAD(t_start + g * LW)));
-            const LV tmax = L_MIN(L_MIN(L_MAX(ax, bx), L_MAX(ay, by)),
-                                           L_MIN(L_MAX(az, bz), t_hi));
-            mask |= uint32_t(L_MOVEMASK(L_CMPLE(tmin, tmax))) << (g * LW);
+            mask |= group_mask(g, lx, hx, ly, hy, lz, hz) << (g * LW);
         }
         return mask & in;
     };
@@ -88,19 +93,17 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             for (size_t a = 0; a < 3; ++a) visit.toward_n[a][k] = toward * f.n[a][k];
             visit.reach[k] = start_on_plane ? -INFINITY : float(std::fabs(dp) * 0.9997);
             if (!start_on_plane) continue;
+            // In s.ring, decided by ring_crossings(). (Every ring triangle
+            // is near in float, its dp's error being below plane_error, and
+            // on the plane in double, so none is also decided below.)
             if (has_vertex(tri, P)) {
-                visit.reach[k] = INFINITY;  // in s.ring: ring_crossings() decided it
+                visit.reach[k] = INFINITY;
                 continue;
             }
             // The chords that lie in the plane (within the tolerance): their
             // part over the triangle counts, crossed or not.
-            for (uint32_t left = mask; left != 0; left &= left - 1) {
-                Ray& ray = s.rays[size_t(__builtin_ctz(left))];
-                const int64_t* d = ray.d;
-                const double dq =
-                    dp + plane.nf[0] * double(d[0]) + plane.nf[1] * double(d[1]) + plane.nf[2] * double(d[2]);
-                if (std::fabs(dq) <= tolerance * plane.n_length) add_face_overlap(tri, P, d, ray);
-            }
+            for (uint32_t left = mask; left != 0; left &= left - 1)
+                add_if_in_plane(tri, plane, dp, P, s.rays[size_t(__builtin_ctz(left))]);
         }
         // What the exact tests of a triangle share, built on its first
         // candidate: the vertices relative to the origin, the plane, and

@@ -8,10 +8,11 @@
 // its t_start, past P's clearance, which spares it the leaves at P once
 // the clearance exceeds their boxes' widening). t > 0 is decided exactly;
 // crossings at t >= 1 are left out (they change nothing before the end;
-// the sweep clips to [0, 1]). Only the box tests depend on the width (the leaves' filter,
-// filter_leaf(), is four lanes in both builds), and only conservatively:
-// every decision is the exact path's, so all builds give the same result to
-// the bit. The macros are undefined at the end, ready for the next width.
+// the sweep clips to [0, 1]). Only the box tests depend on the width (the
+// leaves' filter, filter_leaf(), is four lanes in both builds), and only
+// conservatively: every decision is the exact path's, so all builds give
+// the same result to the bit. The macros are undefined at the end, ready
+// for the next width.
 void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_t count) const {
     const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
     const float o[3] = {float(P[0]), float(P[1]), float(P[2])};
@@ -81,7 +82,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         LeafVisit visit;
         // Lanes near the origin's plane in float are decided in double, on
         // the triangle; those with the origin as a vertex were decided for
-        // every ray before the traversal (origin_ring()) and are skipped.
+        // every ray before the traversal (ring_crossings()) and are skipped.
         const uint32_t near = begin_visit(f, o, count_in_leaf, visit);
         for (uint32_t kk = near; kk != 0; kk &= kk - 1) {
             const uint32_t k = uint32_t(__builtin_ctz(kk));

@@ -5,12 +5,14 @@
 #include "lucent/lut.hpp"
 #include "lucent/packed.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <type_traits>
 
 namespace lucent {
 namespace {
@@ -111,10 +113,27 @@ void length_factor(double voxel_size, double scale, uint32_t& mul, uint32_t& shi
 // integer positions and the deficit of an entry against a code table.
 struct LengthModel {
     std::vector<std::array<int64_t, 3>> pos;
+    std::vector<double> x, y, z;  // pos by axis, as the decoder's column pass reads them
     uint32_t mul, shift, max_code;
+    bool avx2 = false;
     LengthModel(const std::vector<uint8_t>& cells, uint32_t bits, uint32_t mul_, uint32_t shift_)
-        : pos(cells.size() / 12), mul(mul_), shift(shift_), max_code((1u << bits) - 1) {
-        for (size_t i = 0; i < pos.size(); ++i) pos[i] = lut_detail::prans_position(cells.data() + i * 12);
+        : pos(cells.size() / 12), x(pos.size()), y(pos.size()), z(pos.size()), mul(mul_), shift(shift_),
+          max_code((1u << bits) - 1) {
+        for (size_t i = 0; i < pos.size(); ++i) {
+            pos[i] = lut_detail::prans_position(cells.data() + i * 12);
+            x[i] = double(pos[i][0]);
+            y[i] = double(pos[i][1]);
+            z[i] = double(pos[i][2]);
+        }
+#if LUCENT_LUT_AVX2
+        avx2 = lut_detail::prans_cpu_has_avx2();
+#endif
+    }
+    // The length codes of column j, len[i] for i <= j: the decoder's own
+    // pass (vector lanes, the same values as length_code()).
+    void column(uint32_t j, int32_t* len) const {
+        const lut_detail::PransLengthColumn lengths(x.data(), y.data(), z.data(), j, mul, shift, max_code);
+        lut_detail::prans_length_column(lengths, j, len, avx2);
     }
     int32_t length_code(uint32_t i, uint32_t j) const {
         return int32_t(lut_detail::prans_length_code(pos[i], pos[j], mul, shift, max_code));
@@ -138,9 +157,12 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     std::vector<T> recon_store;
     if (max_error > 0) recon_store.resize(size_t(packed_count(m)));
     const T* recon = max_error > 0 ? recon_store.data() : codes;
-    auto deficit = [&](const T* table, uint32_t i, uint32_t j) { return model.deficit(table, i, j); };
-    // The residual as coded: itself, or rounded to a multiple of step.
-    auto quantize = [&](int32_t r) { return r >= 0 ? (r + int32_t(max_error)) / step : -((-r + int32_t(max_error)) / step); };
+    // The residual as coded: itself (lossless, without a division by 1), or
+    // rounded to a multiple of step.
+    auto quantize = [&](int32_t r) {
+        if (max_error == 0) return r;
+        return r >= 0 ? (r + int32_t(max_error)) / step : -((-r + int32_t(max_error)) / step);
+    };
     std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0);
 
     // Pass 1, forward: token counts per context, the extra bits, and for
@@ -148,15 +170,18 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     std::vector<uint64_t> counts(size_t(prans_contexts) * prans_tokens, 0);
     std::vector<uint8_t> extra;
     uint64_t extra_bits = 0;
+    std::vector<int32_t> len(m + 1);
     for (uint32_t j = 0; j < m; ++j) {
+        const uint64_t column = packed_count(j);
+        model.column(j, len.data());
         for (uint32_t i = 0; i <= j; ++i) {
             const int32_t pred = prans_predict(cur.data(), prev.data(), i, j);
-            const int32_t e = deficit(codes, i, j);
+            const int32_t lc = len[i];
+            const int32_t e = lc - int32_t(codes[column + i]);
             const int32_t q = quantize(e - pred);
             if (max_error > 0) {
-                const int32_t lc = model.length_code(i, j);
                 const int32_t code = std::clamp(lc - (pred + q * step), 0, int32_t(max_code));
-                recon_store[packed_count(j) + i] = T(code);
+                recon_store[column + i] = T(code);
                 cur[i] = lc - code;
             } else {
                 cur[i] = e;
@@ -183,24 +208,40 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     }
 
     // Pass 2, backward: rANS with interleaved states (entry k uses state
-    // k mod states); words come out in reverse decoding order.
+    // k mod states); words come out in reverse decoding order. Each step
+    // computes column j - 1's deficits (of the reconstruction, which the
+    // predictions see, and of the codes), one length code an entry; column
+    // j's are the step before's.
+    if ((states & (states - 1)) != 0 || states > prans_max_states)
+        throw Error(Status::runtime, "PRANS state count not a power of two up to 32");
     uint32_t x[prans_max_states];
     std::fill(x, x + states, prans_state_low);
     std::vector<uint16_t> words;
     std::vector<uint32_t> at_of(m + 1);
+    std::vector<int32_t> cur_codes(max_error > 0 ? m + 1 : 0), prev_codes(cur_codes.size());
+    auto column_deficits = [&](uint32_t j, int32_t* of_recon, int32_t* of_codes) {
+        const uint64_t column = packed_count(j);
+        model.column(j, len.data());
+        for (uint32_t i = 0; i <= j; ++i) {
+            const int32_t lc = len[i];
+            of_recon[i] = lc - int32_t(recon[column + i]);
+            if (max_error > 0) of_codes[i] = lc - int32_t(codes[column + i]);
+        }
+    };
+    if (m > 0) column_deficits(m - 1, cur.data(), cur_codes.data());
     for (uint32_t j = m; j-- > 0;) {
-        for (uint32_t i = 0; i < j; ++i) prev[i] = deficit(recon, i, j - 1);
+        if (j > 0) column_deficits(j - 1, prev.data(), prev_codes.data());
+        const int32_t* of_codes = max_error > 0 ? cur_codes.data() : cur.data();
         for (uint32_t i = 0; i <= j; ++i) {
             const int32_t pred = prans_predict(cur.data(), prev.data(), i, j);
-            cur[i] = deficit(recon, i, j);
-            const uint32_t token = prans_token(zigzag(quantize(deficit(codes, i, j) - pred)));
+            const uint32_t token = prans_token(zigzag(quantize(of_codes[i] - pred)));
             at_of[i] = prans_context(prev.data(), i, j) * prans_tokens + token;
         }
         for (uint32_t i = j + 1; i-- > 0;) {
             const uint64_t k = packed_count(j) + i;
             const size_t at = at_of[i];
             const uint32_t f = freq[at];
-            uint32_t& s = x[k % states];
+            uint32_t& s = x[k & (states - 1)];
             // Renormalize first so that the step keeps the state below 2^32.
             if (uint64_t(s) >= (uint64_t(f) << (32 - prans_prob_bits))) {
                 words.push_back(uint16_t(s));
@@ -208,6 +249,8 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
             }
             s = ((s / f) << prans_prob_bits) + (s % f) + cum[at];
         }
+        std::swap(cur, prev);
+        std::swap(cur_codes, prev_codes);
     }
     std::reverse(words.begin(), words.end());
 
@@ -258,16 +301,28 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
     LutChannel ch;
     ch.name = name;
     ch.scale = largest > 0.0f ? double(largest) / max_code : 0.0;
+    // min(max_code, floor(x)) as floor(min(max_code, x)), the floor a
+    // conversion (x >= 0.5): no libm call per value. A NaN quotient (an
+    // infinite thickness) still gives max_code.
     auto code = [&](float d) -> uint32_t {
         if (!(d > 0.0f) || ch.scale == 0.0) return 0;
-        return uint32_t(std::min<double>(max_code, std::floor(double(d) / ch.scale + 0.5)));
+        return uint32_t(std::min<double>(max_code, double(d) / ch.scale + 0.5));
+    };
+    // Each code depends on its value alone: blocks in parallel, the same
+    // codes for any thread count.
+    auto fill = [&](auto* out) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, thickness.size(), size_t(1) << 20),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                              for (size_t k = r.begin(); k != r.end(); ++k)
+                                  out[k] = static_cast<std::remove_pointer_t<decltype(out)>>(code(thickness[k]));
+                          });
     };
     if (bits == 8) {
         ch.codes8.resize(thickness.size());
-        for (size_t k = 0; k < thickness.size(); ++k) ch.codes8[k] = uint8_t(code(thickness[k]));
+        fill(ch.codes8.data());
     } else {
         ch.codes16.resize(thickness.size());
-        for (size_t k = 0; k < thickness.size(); ++k) ch.codes16[k] = uint16_t(code(thickness[k]));
+        fill(ch.codes16.data());
     }
     return ch;
 }

@@ -148,6 +148,9 @@ template <class T>
 std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_t>& cells, uint32_t bits,
                                         uint32_t mul, uint32_t shift, uint32_t max_error, uint32_t states) {
     using namespace lut_detail;
+    // Entry k uses state k & (states - 1).
+    if (states == 0 || (states & (states - 1)) != 0 || states > prans_max_states)
+        throw Error(Status::runtime, "PRANS state count not a power of two up to 32");
     const uint32_t m = uint32_t(cells.size() / 12);
     const uint32_t max_code = (1u << bits) - 1;
     const int32_t step = int32_t(2 * max_error + 1);
@@ -212,8 +215,6 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     // computes column j - 1's deficits (of the reconstruction, which the
     // predictions see, and of the codes), one length code an entry; column
     // j's are the step before's.
-    if ((states & (states - 1)) != 0 || states > prans_max_states)
-        throw Error(Status::runtime, "PRANS state count not a power of two up to 32");
     uint32_t x[prans_max_states];
     std::fill(x, x + states, prans_state_low);
     std::vector<uint16_t> words;

@@ -188,7 +188,8 @@ static int run_bench(int argc, char** argv) {
             // fan() runs on the calling thread: one thread, as Embree's device.
             for (int run = 0; run < runs; ++run) {
                 auto t0 = Clock::now();
-                for (uint32_t j : columns) tracer.fan(points[j], points.data(), j, false, out.data(), clearances.data());
+                for (uint32_t j : columns)
+                    tracer.fan(points[j], points.data(), j, false, out.data(), clearances.data(), clearances[j]);
                 t_fast.push_back(seconds_since(t0));
                 std::vector<Hit> h;
                 t0 = Clock::now();

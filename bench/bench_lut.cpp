@@ -314,16 +314,12 @@ static int run_bench(int argc, char** argv) {
         else if (positional++ == 0) samples = argv[a];
         else runs = std::max(1, std::atoi(argv[a]));
     }
-    try {
-        run(analytic_cube(samples, 25), runs);
-        for (const Table& t : exact_tables(samples + "/torus.glb", "torus", 60, false)) run(t, runs);
-        for (const Table& t : exact_tables(samples + "/bottle.glb", "bottle", 56, true)) run(t, runs);
-        std::printf("paper: the bottle's dense 8-bit table at 56^3 is 17.5 MB; the goal is 1/16 of it, 1.094 MB\n");
-        if (!quick) run(analytic_cube(samples, 60), runs);  // M near 20000
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "bench_lut: %s\n", e.what());
-        return 1;
-    }
+    // An exception reaches bench_main(): "bench_lut: message", exit 1.
+    run(analytic_cube(samples, 25), runs);
+    for (const Table& t : exact_tables(samples + "/torus.glb", "torus", 60, false)) run(t, runs);
+    for (const Table& t : exact_tables(samples + "/bottle.glb", "bottle", 56, true)) run(t, runs);
+    std::printf("paper: the bottle's dense 8-bit table at 56^3 is 17.5 MB; the goal is 1/16 of it, 1.094 MB\n");
+    if (!quick) run(analytic_cube(samples, 60), runs);  // M near 20000
     return 0;
 }
 

@@ -491,7 +491,8 @@ TEST_CASE("exact chords do not depend on the mesh's scale or position (1e-6 to 1
 
 TEST_CASE("fans given their targets' end clearances give the same bits on every kind of endpoint", "[chords][extremes]") {
     // The clearances only let the filter drop, early, the triangles at a
-    // chord's end (crossed at t = 1 exactly); a fan must not change. The box
+    // chord's end (crossed at t = 1 exactly), and the box tests start past
+    // the origin's; a fan must not change. The box
     // in box has faces tiled in unit squares: chords in a face's plane, ends
     // on vertices shared by coplanar triangles.
     Primitive boxes;
@@ -528,8 +529,8 @@ TEST_CASE("fans given their targets' end clearances give the same bits on every 
             size_t differ = 0, differ_inflated = 0;
             for (size_t j = 0; j < m; j += 13) {
                 tracer.fan(points[j], points.data(), m, false, plain.data());
-                tracer.fan(points[j], points.data(), m, false, cleared.data(), clearances.data());
-                tracer.fan(points[j], points.data(), m, false, inflated.data(), too_far.data());
+                tracer.fan(points[j], points.data(), m, false, cleared.data(), clearances.data(), clearances[j]);
+                tracer.fan(points[j], points.data(), m, false, inflated.data(), too_far.data(), too_far[j]);
                 for (size_t k = 0; k < m * media; ++k) {
                     differ += plain[k] != cleared[k];
                     differ_inflated += plain[k] != inflated[k];

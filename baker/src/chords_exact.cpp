@@ -205,7 +205,7 @@ struct Ray {
     // Where the box tests start. The triangles with the origin as a vertex
     // are decided before the traversal, for every chord (ring_crossings());
     // every other one lies farther from the origin than twice its clearance
-    // (Impl::clearance(), start_clearance here), so the chord crosses none
+    // (end_clearances(), start_clearance here), so the chord crosses none
     // before t = 2 start_clearance / |d|, and half that absorbs t_start's
     // rounding to float. A piece of the chord in a face can begin nearer
     // (the on-plane tolerance puts it up to 7 steps off its triangle, 17
@@ -214,9 +214,10 @@ struct Ray {
     // rounding (below 300 steps). -box_t_margin when the clearance is below
     // a step.
     float t_start = -box_t_margin;
+    double length = 0.0;  // |d|
 
     // Ready for a traversal along d, with nothing found yet.
-    void aim(int64_t x, int64_t y, int64_t z, float end_clearance, double start_clearance) {
+    void aim(int64_t x, int64_t y, int64_t z, float end_clearance, float start_clearance) {
         d[0] = x;
         d[1] = y;
         d[2] = z;
@@ -226,9 +227,10 @@ struct Ray {
         }
         crossings.clear();
         on_face.clear();
-        const double length = std::sqrt(df[0] * df[0] + df[1] * df[1] + df[2] * df[2]);
+        length = std::sqrt(df[0] * df[0] + df[1] * df[1] + df[2] * df[2]);
         end_scale = length > 0.0 ? float(1.0 - std::min(0.5, double(end_clearance) / length)) : 1.0f;
-        t_start = start_clearance >= 1.0 && length > 0.0 ? float(std::min(1.0, start_clearance / length)) : -box_t_margin;
+        t_start = start_clearance >= 1.0f && length > 0.0 ? float(std::min(1.0, double(start_clearance) / length))
+                                                          : -box_t_margin;
     }
 };
 
@@ -410,9 +412,9 @@ struct ChordTracer::Impl {
 #endif
     void origin_ring(const int64_t P[3], std::vector<uint32_t>& ring) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
-    void start_winding(const int64_t P[3], FanScratch& s, double start_clearance) const;
+    void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
-             FanScratch& s) const;
+             float origin_clearance, FanScratch& s) const;
     double clearance(const int64_t Q[3]) const;
     void sweep(Ray& ray, bool merged, double chord_length, double* result, FanScratch& s) const;
 };
@@ -477,41 +479,41 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
     if (leaves >= (uint32_t(1) << 29)) throw Error(Status::unsupported, "too many triangles");
     filters.assign(leaves, LeafFilter{});
     for (const Node& node : nodes) {
-      if (node.count == 0) continue;
-      for (uint32_t lane = 0; lane < node.count; ++lane) {
-        const Triangle& tri = ordered[node.first + lane];
-        LeafFilter& f = filters[node.leaf];
-        double m_max = 0.0, e_max = 0.0;
-        for (size_t e = 0; e < 3; ++e) {
-            const int32_t* a = tri.v[e];
-            const int32_t* b = tri.v[(e + 1) % 3];
-            // Lattice coordinates fit 30 bits: a x b fits 60, exactly.
-            const int64_t m[3] = {int64_t(a[1]) * b[2] - int64_t(a[2]) * b[1],
-                                  int64_t(a[2]) * b[0] - int64_t(a[0]) * b[2],
-                                  int64_t(a[0]) * b[1] - int64_t(a[1]) * b[0]};
-            double m2 = 0.0, e2 = 0.0;
-            for (size_t c = 0; c < 3; ++c) {
-                const double mc = double(m[c]), ec = double(int64_t(b[c]) - a[c]);
-                if (e < 2) {
-                    f.m[e][c][lane] = float(mc);
-                    f.e[e][c][lane] = float(ec);
+        if (node.count == 0) continue;
+        for (uint32_t lane = 0; lane < node.count; ++lane) {
+            const Triangle& tri = ordered[node.first + lane];
+            LeafFilter& f = filters[node.leaf];
+            double m_max = 0.0, e_max = 0.0;
+            for (size_t e = 0; e < 3; ++e) {
+                const int32_t* a = tri.v[e];
+                const int32_t* b = tri.v[(e + 1) % 3];
+                // Lattice coordinates fit 30 bits: a x b fits 60, exactly.
+                const int64_t m[3] = {int64_t(a[1]) * b[2] - int64_t(a[2]) * b[1],
+                                      int64_t(a[2]) * b[0] - int64_t(a[0]) * b[2],
+                                      int64_t(a[0]) * b[1] - int64_t(a[1]) * b[0]};
+                double m2 = 0.0, e2 = 0.0;
+                for (size_t c = 0; c < 3; ++c) {
+                    const double mc = double(m[c]), ec = double(int64_t(b[c]) - a[c]);
+                    if (e < 2) {
+                        f.m[e][c][lane] = float(mc);
+                        f.e[e][c][lane] = float(ec);
+                    }
+                    m2 += mc * mc;
+                    e2 += ec * ec;
                 }
-                m2 += mc * mc;
-                e2 += ec * ec;
+                m_max = std::max(m_max, std::sqrt(m2));
+                e_max = std::max(e_max, std::sqrt(e2));
             }
-            m_max = std::max(m_max, std::sqrt(m2));
-            e_max = std::max(e_max, std::sqrt(e2));
+            f.m_bound[lane] = float(1.5e-6 * m_max);
+            f.e_bound[lane] = float(1.5e-6 * e_max);
+            for (size_t c = 0; c < 3; ++c) f.n[c][lane] = float(tri.nf[c]);
+            f.n_bound[lane] = float(1e-6 * tri.n_length);
+            f.offset[lane] = float(tri.offset);
+            const double n1 = std::fabs(tri.nf[0]) + std::fabs(tri.nf[1]) + std::fabs(tri.nf[2]);
+            const double error = 1e-6 * (n1 * lattice_half + std::fabs(tri.offset));
+            f.plane_error[lane] = float(error);
+            f.plane_near[lane] = float(error + 1.01 * surface_steps * tri.n_length);
         }
-        f.m_bound[lane] = float(1.5e-6 * m_max);
-        f.e_bound[lane] = float(1.5e-6 * e_max);
-        for (size_t c = 0; c < 3; ++c) f.n[c][lane] = float(tri.nf[c]);
-        f.n_bound[lane] = float(1e-6 * tri.n_length);
-        f.offset[lane] = float(tri.offset);
-        const double n1 = std::fabs(tri.nf[0]) + std::fabs(tri.nf[1]) + std::fabs(tri.nf[2]);
-        const double error = 1e-6 * (n1 * lattice_half + std::fabs(tri.offset));
-        f.plane_error[lane] = float(error);
-        f.plane_near[lane] = float(error + 1.01 * surface_steps * tri.n_length);
-      }
     }
 }
 
@@ -881,7 +883,7 @@ void ChordTracer::Impl::ring_crossings(const int64_t P[3], FanScratch& s, size_t
 
 // The winding number of each medium at the (shifted) origin P: minus the
 // sum of the crossings of a ray from P to past every triangle. s.ring is P's.
-void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, double start_clearance) const {
+void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const {
     Ray& ray = s.rays[0];
     // Straight up to the lattice's top face, past every triangle (the grid
     // maps within 0.99 of it, so no crossing lies at the ray's end, t = 1,
@@ -894,24 +896,20 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, double 
 }
 
 void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
-                            const float* clearances, FanScratch& s) const {
+                            const float* clearances, float origin_clearance, FanScratch& s) const {
     const size_t outputs = merged ? 1 : media;
     std::fill(out, out + count * outputs, 0.0);
     if (triangles.empty() || count == 0) return;
     const auto Po = lattice.snap(origin);
     const int64_t P[3] = {Po[0], Po[1], Po[2]};
     origin_ring(P, s.ring);
-    // The nearest-triangle query costs what the box start saves on about
-    // fifty chords (a single thickness() was 30% slower with it): below
-    // that, no box start. Either way the same bits.
-    const double start_clearance = count >= 64 ? clearance(P) : 0.0;
-    start_winding(P, s, start_clearance);
+    start_winding(P, s, origin_clearance);
     for (size_t first = 0; first < count; first += packet) {
         const size_t n = std::min(packet, count - first);
         for (size_t r = 0; r < n; ++r) {
             const auto Q = lattice.snap(targets[first + r]);
             s.rays[r].aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[first + r] : 0.0f,
-                          start_clearance);
+                          origin_clearance);
         }
         traverse(P, s, n);
         for (size_t r = 0; r < n; ++r) {
@@ -1003,9 +1001,9 @@ void ChordTracer::thickness(const Vec3& p, const Vec3& q, bool merged, double* o
 }
 
 void ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
-                      const float* clearances) const {
+                      const float* clearances, float origin_clearance) const {
     thread_local FanScratch scratch;
-    impl_->fan(origin, targets, count, merged, out, clearances, scratch);
+    impl_->fan(origin, targets, count, merged, out, clearances, origin_clearance, scratch);
 }
 
 // Squared distance from the lattice point q to the triangle: the plane's,
@@ -1118,7 +1116,7 @@ ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& ce
     chords_detail::for_each_column(m, job, [&](uint32_t j) {
         thread_local std::vector<double> out;
         out.resize(std::max<size_t>(size_t(j) * channels, 1));
-        tracer.fan(points[j], points.data(), j, job.merge_media, out.data(), clearances.data());
+        tracer.fan(points[j], points.data(), j, job.merge_media, out.data(), clearances.data(), clearances[j]);
         const uint64_t base = packed_count(j);
         for (uint32_t i = 0; i < j; ++i)
             for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(out[size_t(i) * channels + c]);

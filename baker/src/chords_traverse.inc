@@ -22,19 +22,19 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     alignas(32) float dir_norm[packet], mom_norm[packet];
     alignas(32) float t_start[packet];  // Ray::t_start: the box tests' start
     for (size_t r = 0; r < packet; ++r) {
-        const int64_t* d = s.rays[r < count ? r : 0].d;
+        const Ray& ray = s.rays[r < count ? r : 0];
+        const int64_t* d = ray.d;
         // |P| <= 2^29 and |d| <= 2^30: P x d fits 61 bits, exactly.
         const int64_t w[3] = {P[1] * d[2] - P[2] * d[1], P[2] * d[0] - P[0] * d[2], P[0] * d[1] - P[1] * d[0]};
-        double d2 = 0.0, w2 = 0.0;
+        double w2 = 0.0;
         for (size_t a = 0; a < 3; ++a) {
             inv[a][r] = d[a] == 0 ? 1e30f : float(1.0 / double(d[a]));
             dir[a][r] = float(d[a]);
             mom[a][r] = float(w[a]);
-            d2 += double(d[a]) * double(d[a]);
             w2 += double(w[a]) * double(w[a]);
         }
-        dir_norm[r] = float(std::sqrt(d2));
-        t_start[r] = s.rays[r < count ? r : 0].t_start;
+        dir_norm[r] = float(ray.length);
+        t_start[r] = ray.t_start;
         mom_norm[r] = float(std::sqrt(w2));
     }
     const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;

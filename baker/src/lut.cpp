@@ -110,37 +110,28 @@ void length_factor(double voxel_size, double scale, uint32_t& mul, uint32_t& shi
 }
 
 // The length predictor over a channel's cells (SPEC.md 5.4.1): the cells'
-// integer positions and the deficit of an entry against a code table.
+// integer positions, by axis, as the decoder's column pass reads them.
 struct LengthModel {
-    std::vector<std::array<int64_t, 3>> pos;
-    std::vector<double> x, y, z;  // pos by axis, as the decoder's column pass reads them
+    std::vector<double> x, y, z;
     uint32_t mul, shift, max_code;
     bool avx2 = false;
     LengthModel(const std::vector<uint8_t>& cells, uint32_t bits, uint32_t mul_, uint32_t shift_)
-        : pos(cells.size() / 12), x(pos.size()), y(pos.size()), z(pos.size()), mul(mul_), shift(shift_),
-          max_code((1u << bits) - 1) {
-        for (size_t i = 0; i < pos.size(); ++i) {
-            pos[i] = lut_detail::prans_position(cells.data() + i * 12);
-            x[i] = double(pos[i][0]);
-            y[i] = double(pos[i][1]);
-            z[i] = double(pos[i][2]);
+        : x(cells.size() / 12), y(x.size()), z(x.size()), mul(mul_), shift(shift_), max_code((1u << bits) - 1) {
+        for (size_t i = 0; i < x.size(); ++i) {
+            const std::array<int64_t, 3> p = lut_detail::prans_position(cells.data() + i * 12);
+            x[i] = double(p[0]);
+            y[i] = double(p[1]);
+            z[i] = double(p[2]);
         }
 #if LUCENT_LUT_AVX2
         avx2 = lut_detail::prans_cpu_has_avx2();
 #endif
     }
     // The length codes of column j, len[i] for i <= j: the decoder's own
-    // pass (vector lanes, the same values as length_code()).
+    // pass (vector lanes where the CPU has them, the same values).
     void column(uint32_t j, int32_t* len) const {
         const lut_detail::PransLengthColumn lengths(x.data(), y.data(), z.data(), j, mul, shift, max_code);
         lut_detail::prans_length_column(lengths, j, len, avx2);
-    }
-    int32_t length_code(uint32_t i, uint32_t j) const {
-        return int32_t(lut_detail::prans_length_code(pos[i], pos[j], mul, shift, max_code));
-    }
-    template <class T>
-    int32_t deficit(const T* table, uint32_t i, uint32_t j) const {
-        return length_code(i, j) - int32_t(table[packed_count(j) + i]);
     }
 };
 
@@ -357,15 +348,18 @@ double estimate_bits(const T* codes, const std::vector<uint8_t>& cells, uint32_t
     using namespace lut_detail;
     const uint32_t m = uint32_t(cells.size() / 12);
     const LengthModel model(cells, bits, mul, shift);
-    auto deficit = [&](uint32_t i, uint32_t j) { return model.deficit(codes, i, j); };
     std::vector<uint64_t> counts(size_t(prans_contexts) * prans_tokens, 0);
-    std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0);
+    std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0), len(m + 1);
     double extra = 0.0;
     for (uint32_t j = 0; j < m; j += stride) {
-        for (uint32_t i = 0; i < j; ++i) prev[i] = deficit(i, j - 1);
+        if (j > 0) {
+            model.column(j - 1, len.data());
+            for (uint32_t i = 0; i < j; ++i) prev[i] = len[i] - int32_t(codes[packed_count(j - 1) + i]);
+        }
+        model.column(j, len.data());
         for (uint32_t i = 0; i <= j; ++i) {
             const int32_t pred = prans_predict(cur.data(), prev.data(), i, j);
-            cur[i] = deficit(i, j);
+            cur[i] = len[i] - int32_t(codes[packed_count(j) + i]);
             const uint32_t token = prans_token(zigzag(cur[i] - pred));
             ++counts[size_t(prans_context(prev.data(), i, j)) * prans_tokens + token];
             if (token >= 16) extra += token - 12;

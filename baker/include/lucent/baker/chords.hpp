@@ -100,10 +100,12 @@ public:
     // thickness to out[k * outputs + m], outputs = merged ? 1 : media().
     // Faster per chord than thickness(): the chords share the winding
     // number at the origin and are traversed 32 at a time. clearances, when
-    // given, are end_clearances() of the targets: the same result to the
-    // bit, sooner (the triangles at each chord's end are ruled out early).
+    // given, are end_clearances() of the targets, and origin_clearance, when
+    // not 0, the origin's: the same result to the bit, sooner (the
+    // triangles at each chord's end are ruled out early, and its box tests
+    // start past the origin's clearance).
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
-             const float* clearances = nullptr) const;
+             const float* clearances = nullptr, float origin_clearance = 0.0f) const;
     // For each point, a lower bound of half its distance to the nearest
     // triangle that does not have it as a vertex (half the distance less a
     // lattice step; 0 for a point on a face; in the tracer's own units):

@@ -127,12 +127,14 @@ struct Node {
 
 // The binary hierarchy collapsed to four children a node, for traversal:
 // half the levels, and the four boxes side by side in memory.
-struct WideNode {
+struct alignas(16) WideNode {
     float lo[3][4], hi[3][4];  // the children's boxes, by axis
     uint32_t child[4];         // inner: a WideNode; leaf: its first triangle
     uint32_t count[4];         // 0 for inner children, else the leaf's triangles | its number << 3
     uint32_t children;
 };
+static_assert(sizeof(WideNode) % 16 == 0 && sizeof(LeafFilter) % 16 == 0 && sizeof(ExactTriangle) % 16 == 0,
+              "whole 16-byte blocks, for prefetch_bytes()");
 
 constexpr uint32_t leaf_size = 4;
 // Boxes grow by this many lattice steps on every side. Traversal runs in
@@ -148,6 +150,15 @@ constexpr float box_t_margin = 1e-3f;
 double half_area(const float lo[3], const float hi[3]) {
     const double x = double(hi[0]) - lo[0], y = double(hi[1]) - lo[1], z = double(hi[2]) - lo[2];
     return x * y + y * z + z * x;
+}
+
+// Asks for the cache lines of an object (or array) of `bytes` ahead of its
+// use: one prefetch per 64 bytes from p covers every line when p is
+// 16-byte aligned and bytes a multiple of 16 (the last 16 bytes cannot
+// straddle a line), as for the records prefetched here.
+inline void prefetch_bytes(const void* p, size_t bytes) {
+    const char* c = static_cast<const char*>(p);
+    for (size_t b = 0; b < bytes; b += 64) __builtin_prefetch(c + b);
 }
 
 int sign_of(i128 v) { return (v > 0) - (v < 0); }
@@ -190,6 +201,23 @@ struct Interval {
     double lo, hi;
     uint16_t medium;
 };
+
+// Appends to a crossing or interval list, its fields stored in place: a
+// record built on the stack and copied in is read back by one wide load
+// from narrower stores, which stalls (store forwarding fails; the copy was
+// 3.7% of a bake's samples on the bottle).
+inline void add_crossing(std::vector<LineCrossing>& list, double t, int delta, uint16_t medium) {
+    LineCrossing& c = list.emplace_back();
+    c.t = t;
+    c.delta = int16_t(delta);
+    c.medium = medium;
+}
+inline void add_interval(std::vector<Interval>& list, double lo, double hi, uint16_t medium) {
+    Interval& i = list.emplace_back();
+    i.lo = lo;
+    i.hi = hi;
+    i.medium = medium;
+}
 
 // One chord of a fan: its direction and what its traversal found.
 struct Ray {
@@ -259,7 +287,7 @@ void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_
             t1 = std::min(t1, -c0 / c1);
         }
     }
-    if (t1 > t0) s.on_face.push_back(Interval{t0, t1, tri.medium});
+    if (t1 > t0) add_interval(s.on_face, t0, t1, tri.medium);
 }
 
 // The chord's piece in the triangle when it lies in the plane within the
@@ -875,7 +903,7 @@ void ChordTracer::Impl::ring_crossings(const int64_t P[3], FanScratch& s, size_t
             Ray& ray = s.rays[r];
             int side0;
             if (origin_vertex_side(tri, plane.nf, ray.d, ray.df, ray.dabs, B, C, side0))
-                ray.crossings.push_back(LineCrossing{0.0, int16_t(-side0), tri.medium});
+                add_crossing(ray.crossings, 0.0, -side0, tri.medium);
             add_if_in_plane(tri, plane, dp, P, ray);
         }
     }
@@ -942,10 +970,10 @@ void ChordTracer::Impl::sweep(Ray& ray, bool merged, double chord_length, double
         b = std::min(b, 1.0);
         if (!(b > a) || nonzero == 0) return;
         if (merged) {
-            s.inside.push_back(Interval{a, b, 0});
+            add_interval(s.inside, a, b, 0);
         } else {
             for (size_t m = 0; m < media; ++m)
-                if (s.winding[m] != 0) s.inside.push_back(Interval{a, b, uint16_t(m)});
+                if (s.winding[m] != 0) add_interval(s.inside, a, b, uint16_t(m));
         }
     };
     double prev = 0.0;

@@ -398,6 +398,10 @@ struct CrossingPlane {
 // Chords traversed together (a mask bit each). 32 measured fastest on the
 // bottle (4: 6.5 s, 8: 5.7, 16: 5.0, 32: 4.8 at N = 36 on one thread).
 constexpr size_t packet = 32;
+// A subtree reached by at most this many of a packet's rays is traversed
+// by each ray alone (ray_node_mask()): 3-4% fewer instructions a chord
+// on the bottle and the torus at 2, fewer at 4, more at 8 (cachegrind).
+constexpr uint32_t single_ray_rays = 2;
 static_assert(packet <= 32 && packet % 8 == 0, "one 32-bit mask per packet, whole vectors");
 
 struct StackEntry {
@@ -407,6 +411,7 @@ struct StackEntry {
 
 struct FanScratch {
     std::vector<StackEntry> stack;
+    std::vector<uint32_t> ray_stack;  // a single ray's traversal of a subtree
     Ray rays[packet];
     std::vector<uint32_t> ring;  // the triangles with the origin as a vertex (Impl::origin_ring())
     std::vector<Interval> inside;
@@ -788,6 +793,42 @@ inline LaneMasks filter_leaf(const LeafFilter& f, const LeafVisit& visit, const 
         r.neg |= uint32_t(all_neg) << k;
     }
     return r;
+#endif
+}
+
+// One ray against a wide node's children: bit c set when the chord meets
+// child c's box, by the packet test's float operations (the box's side less
+// the origin, times the ray's inverse direction, the slabs' overlap within
+// [t_start, t_hi]), so its answers are the packet's lanes for this ray.
+inline uint32_t ray_node_mask(const WideNode& node, const float o[3], const float inv[3], float t_start, float t_hi) {
+#if defined(__SSE2__)
+    __m128 t0 = _mm_set1_ps(t_start), t1 = _mm_set1_ps(t_hi);
+    __m128 near[3], far[3];
+    for (size_t a = 0; a < 3; ++a) {
+        const __m128 oa = _mm_set1_ps(o[a]), ia = _mm_set1_ps(inv[a]);
+        const __m128 l = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(node.lo[a]), oa), ia);
+        const __m128 h = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(node.hi[a]), oa), ia);
+        near[a] = _mm_min_ps(l, h);
+        far[a] = _mm_max_ps(l, h);
+    }
+    t0 = _mm_max_ps(_mm_max_ps(near[0], near[1]), _mm_max_ps(near[2], t0));
+    t1 = _mm_min_ps(_mm_min_ps(far[0], far[1]), _mm_min_ps(far[2], t1));
+    return uint32_t(_mm_movemask_ps(_mm_cmple_ps(t0, t1))) & ((1u << node.children) - 1);
+#else
+    uint32_t mask = 0;
+    for (uint32_t c = 0; c < node.children; ++c) {
+        float lo = t_start, hi = t_hi;
+        float near[3], far[3];
+        for (size_t a = 0; a < 3; ++a) {
+            const float l = (node.lo[a][c] - o[a]) * inv[a], h = (node.hi[a][c] - o[a]) * inv[a];
+            near[a] = std::min(l, h);
+            far[a] = std::max(l, h);
+        }
+        lo = std::max(std::max(near[0], near[1]), std::max(near[2], lo));
+        hi = std::min(std::min(far[0], far[1]), std::min(far[2], hi));
+        mask |= uint32_t(lo <= hi) << c;
+    }
+    return mask;
 #endif
 }
 

@@ -175,9 +175,43 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         leaf(root.first, root.count | (root.leaf << 3), root_mask);
         return;
     }
+    // A subtree that few rays reach is traversed by each of them alone: one
+    // test of a node's four boxes a ray, where the packet's tests every
+    // vector of the packet against each box.
+    if (s.ray_stack.size() < 3 * max_depth + 8) s.ray_stack.resize(3 * max_depth + 8);
+    uint32_t* ray_stack = s.ray_stack.data();
+    auto single_ray = [&](uint32_t subtree, size_t r) {
+        const float ray_inv[3] = {inv[0][r], inv[1][r], inv[2][r]};
+        const float start = t_start[r], end = 1.0f + box_t_margin;
+        size_t ray_top = 0;
+        ray_stack[ray_top++] = subtree;
+        while (ray_top > 0) {
+            const WideNode& node = wide[ray_stack[--ray_top]];
+            uint32_t leaf_children = 0;
+            for (uint32_t hit = ray_node_mask(node, o, ray_inv, start, end); hit != 0; hit &= hit - 1) {
+                const uint32_t c = uint32_t(__builtin_ctz(hit));
+                if (node.count[c] == 0) {
+                    ray_stack[ray_top++] = node.child[c];
+                    prefetch_bytes(&wide[node.child[c]], sizeof(WideNode));
+                } else {
+                    leaf_children |= 1u << c;
+                    prefetch_bytes(&filters[node.count[c] >> 3], sizeof(LeafFilter));
+                    prefetch_bytes(&triangles[node.child[c]], (node.count[c] & 7) * sizeof(ExactTriangle));
+                }
+            }
+            for (uint32_t left = leaf_children; left != 0; left &= left - 1) {
+                const uint32_t c = uint32_t(__builtin_ctz(left));
+                leaf(node.child[c], node.count[c], 1u << r);
+            }
+        }
+    };
     stack[top++] = StackEntry{0, root_mask};
     while (top > 0) {
         const StackEntry entry = stack[--top];
+        if (__builtin_popcount(entry.mask) <= int(single_ray_rays)) {
+            for (uint32_t left = entry.mask; left != 0; left &= left - 1) single_ray(entry.node, size_t(__builtin_ctz(left)));
+            continue;
+        }
         const WideNode& node = wide[entry.node];
         // The children's boxes first, then the leaves among them: what a
         // leaf visit reads (its filter block, its triangles' exact records)

@@ -146,24 +146,28 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     const uint32_t max_code = (1u << bits) - 1;
     const int32_t step = int32_t(2 * max_error + 1);
     const LengthModel model(cells, bits, mul, shift);
-    // Near-lossless: the codes the decoder will reconstruct, which the
-    // predictions of both passes must see (lossless: the codes themselves).
-    std::vector<T> recon_store;
-    if (max_error > 0) recon_store.resize(size_t(packed_count(m)));
-    const T* recon = max_error > 0 ? recon_store.data() : codes;
     // The residual as coded: itself (lossless, without a division by 1), or
     // rounded to a multiple of step.
     auto quantize = [&](int32_t r) {
         if (max_error == 0) return r;
         return r >= 0 ? (r + int32_t(max_error)) / step : -((-r + int32_t(max_error)) / step);
     };
+    // Column j's deficits (length code less code; near-lossless: less the
+    // code the decoder will reconstruct, which the predictions must see)
+    // in cur, column j - 1's in prev.
     std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0);
 
-    // Pass 1, forward: token counts per context, the extra bits, and for
-    // near-lossless the reconstruction.
+    // Pass 1, forward: each entry's slot (its context and token, which the
+    // rANS pass reads back: two bytes an entry, half the float table that
+    // is gone by now, so recomputing the predictions is not needed), the
+    // token counts per context, and the extra bits.
+    static_assert(prans_contexts * prans_tokens <= 65536, "a slot fits 16 bits");
+    const uint64_t entries = packed_count(m);
+    std::vector<uint16_t> slots(static_cast<size_t>(entries));
     std::vector<uint64_t> counts(size_t(prans_contexts) * prans_tokens, 0);
     std::vector<uint8_t> extra;
-    uint64_t extra_bits = 0;
+    uint64_t pending = 0;  // extra bits not yet stored, the first in bit 0
+    uint32_t pending_bits = 0;
     std::vector<int32_t> len(m + 1);
     for (uint32_t j = 0; j < m; ++j) {
         const uint64_t column = packed_count(j);
@@ -173,23 +177,24 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
             const int32_t lc = len[i];
             const int32_t e = lc - int32_t(codes[column + i]);
             const int32_t q = quantize(e - pred);
-            if (max_error > 0) {
-                const int32_t code = std::clamp(lc - (pred + q * step), 0, int32_t(max_code));
-                recon_store[column + i] = T(code);
-                cur[i] = lc - code;
-            } else {
-                cur[i] = e;
-            }
+            cur[i] = max_error > 0 ? lc - std::clamp(lc - (pred + q * step), 0, int32_t(max_code)) : e;
             const uint32_t u = zigzag(q);
             const uint32_t token = prans_token(u);
-            ++counts[size_t(prans_context(prev.data(), i, j)) * prans_tokens + token];
-            for (uint32_t b = 0, nb = token >= 16 ? token - 12 : 0; b < nb; ++b, ++extra_bits) {
-                if ((extra_bits & 7) == 0) extra.push_back(0);
-                extra.back() = uint8_t(extra.back() | (((u >> b) & 1) << (extra_bits & 7)));
+            const uint32_t slot = prans_context(prev.data(), i, j) * prans_tokens + token;
+            slots[column + i] = uint16_t(slot);
+            ++counts[slot];
+            if (token >= 16) {
+                // The token's low bits of u, first bit first (u < 2^20:
+                // token - 12 <= 20 bits, so pending stays below 28 bits).
+                const uint32_t nb = token - 12;
+                pending |= uint64_t(u & ((1u << nb) - 1)) << pending_bits;
+                pending_bits += nb;
+                for (; pending_bits >= 8; pending_bits -= 8, pending >>= 8) extra.push_back(uint8_t(pending));
             }
         }
         std::swap(prev, cur);
     }
+    if (pending_bits > 0) extra.push_back(uint8_t(pending));
     std::vector<uint16_t> freq(size_t(prans_contexts) * prans_tokens);
     std::vector<uint16_t> cum(freq.size());
     for (uint32_t c = 0; c < prans_contexts; ++c) {
@@ -200,49 +205,33 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
             sum += freq[size_t(c) * prans_tokens + s];
         }
     }
+    // s / f as a multiply: floor(s * (floor(2^64 / f) + 1) / 2^64) is
+    // floor(s / f) for every s < 2^32 and 2 <= f < 2^32 (the product's
+    // excess, below s / 2^64 < 2^-32, cannot reach the next integer, which
+    // is at least 1 / f away). f = 1 takes s itself (magic 0, add_s set).
+    std::vector<uint64_t> magic(freq.size());
+    std::vector<uint32_t> add_s(freq.size());
+    for (size_t k = 0; k < freq.size(); ++k) {
+        magic[k] = freq[k] > 1 ? ~uint64_t(0) / freq[k] + 1 : 0;
+        add_s[k] = freq[k] == 1 ? ~0u : 0u;
+    }
 
     // Pass 2, backward: rANS with interleaved states (entry k uses state
-    // k mod states); words come out in reverse decoding order. Each step
-    // computes column j - 1's deficits (of the reconstruction, which the
-    // predictions see, and of the codes), one length code an entry; column
-    // j's are the step before's.
+    // k mod states); words come out in reverse decoding order.
     uint32_t x[prans_max_states];
     std::fill(x, x + states, prans_state_low);
     std::vector<uint16_t> words;
-    std::vector<uint32_t> at_of(m + 1);
-    std::vector<int32_t> cur_codes(max_error > 0 ? m + 1 : 0), prev_codes(cur_codes.size());
-    auto column_deficits = [&](uint32_t j, int32_t* of_recon, int32_t* of_codes) {
-        const uint64_t column = packed_count(j);
-        model.column(j, len.data());
-        for (uint32_t i = 0; i <= j; ++i) {
-            const int32_t lc = len[i];
-            of_recon[i] = lc - int32_t(recon[column + i]);
-            if (max_error > 0) of_codes[i] = lc - int32_t(codes[column + i]);
+    for (uint64_t k = entries; k-- > 0;) {
+        const size_t at = slots[size_t(k)];
+        const uint32_t f = freq[at];
+        uint32_t& s = x[k & (states - 1)];
+        // Renormalize first so that the step keeps the state below 2^32.
+        if (uint64_t(s) >= (uint64_t(f) << (32 - prans_prob_bits))) {
+            words.push_back(uint16_t(s));
+            s >>= 16;
         }
-    };
-    if (m > 0) column_deficits(m - 1, cur.data(), cur_codes.data());
-    for (uint32_t j = m; j-- > 0;) {
-        if (j > 0) column_deficits(j - 1, prev.data(), prev_codes.data());
-        const int32_t* of_codes = max_error > 0 ? cur_codes.data() : cur.data();
-        for (uint32_t i = 0; i <= j; ++i) {
-            const int32_t pred = prans_predict(cur.data(), prev.data(), i, j);
-            const uint32_t token = prans_token(zigzag(quantize(of_codes[i] - pred)));
-            at_of[i] = prans_context(prev.data(), i, j) * prans_tokens + token;
-        }
-        for (uint32_t i = j + 1; i-- > 0;) {
-            const uint64_t k = packed_count(j) + i;
-            const size_t at = at_of[i];
-            const uint32_t f = freq[at];
-            uint32_t& s = x[k & (states - 1)];
-            // Renormalize first so that the step keeps the state below 2^32.
-            if (uint64_t(s) >= (uint64_t(f) << (32 - prans_prob_bits))) {
-                words.push_back(uint16_t(s));
-                s >>= 16;
-            }
-            s = ((s / f) << prans_prob_bits) + (s % f) + cum[at];
-        }
-        std::swap(cur, prev);
-        std::swap(cur_codes, prev_codes);
+        const uint32_t quotient = uint32_t((unsigned __int128)s * magic[at] >> 64) + (s & add_s[at]);
+        s = (quotient << prans_prob_bits) + (s - quotient * f) + cum[at];
     }
     std::reverse(words.begin(), words.end());
 
@@ -287,18 +276,29 @@ std::vector<LutCellRecord> lut_cells(const Cells& cells, Endpoints endpoints) {
 LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, const std::string& name) {
     if (bits != 8 && bits != 16) throw Error(Status::usage, "--bits must be 8 or 16");
     const uint32_t max_code = (1u << bits) - 1;
+    // The largest value (NaN compares false), in eight running maxima: one
+    // would chain every comparison on the one before (the maximum is the
+    // same in any order).
+    float most[8] = {};
+    const size_t whole = thickness.size() / 8 * 8;
+    for (size_t k = 0; k < whole; k += 8)
+        for (size_t lane = 0; lane < 8; ++lane)
+            most[lane] = thickness[k + lane] > most[lane] ? thickness[k + lane] : most[lane];
     float largest = 0.0f;
-    for (float d : thickness)
-        if (d > largest) largest = d;  // NaN compares false
+    for (size_t k = whole; k < thickness.size(); ++k) largest = thickness[k] > largest ? thickness[k] : largest;
+    for (float m : most) largest = m > largest ? m : largest;
     LutChannel ch;
     ch.name = name;
     ch.scale = largest > 0.0f ? double(largest) / max_code : 0.0;
     // min(max_code, floor(x)) as floor(min(max_code, x)), the floor a
     // conversion (x >= 0.5): no libm call per value. A NaN quotient (an
     // infinite thickness) still gives max_code.
+    // Without branches, so that blocks of values convert in vector lanes
+    // (ch.scale is positive whenever some value is).
+    const double scale = ch.scale > 0.0 ? ch.scale : 1.0;
     auto code = [&](float d) -> uint32_t {
-        if (!(d > 0.0f) || ch.scale == 0.0) return 0;
-        return uint32_t(std::min<double>(max_code, double(d) / ch.scale + 0.5));
+        const double q = std::min<double>(max_code, double(d) / scale + 0.5);
+        return d > 0.0f ? uint32_t(q) : 0u;
     };
     // Each code depends on its value alone: blocks in parallel, the same
     // codes for any thread count.

@@ -1007,14 +1007,22 @@ void ChordTracer::Impl::sweep(Ray& ray, bool merged, double chord_length, double
     size_t nonzero = 0;
     for (int w : s.winding) nonzero += w != 0;
     s.inside.clear();
+    // Without pieces in a face (most chords) each inside piece is added to
+    // its output (zero before) as it is found: the sums of a list of them,
+    // in the same order, with no list.
+    const bool direct = on_face.empty();
     auto emit = [&](double a, double b) {
         b = std::min(b, 1.0);
         if (!(b > a) || nonzero == 0) return;
         if (merged) {
-            add_interval(s.inside, a, b, 0);
+            if (direct) result[0] += b - a;
+            else add_interval(s.inside, a, b, 0);
         } else {
-            for (size_t m = 0; m < media; ++m)
-                if (s.winding[m] != 0) add_interval(s.inside, a, b, uint16_t(m));
+            for (size_t m = 0; m < media; ++m) {
+                if (s.winding[m] == 0) continue;
+                if (direct) result[m] += b - a;
+                else add_interval(s.inside, a, b, uint16_t(m));
+            }
         }
     };
     double prev = 0.0;
@@ -1027,9 +1035,7 @@ void ChordTracer::Impl::sweep(Ray& ray, bool merged, double chord_length, double
         prev = c.t;
     }
     emit(prev, 1.0);
-    if (on_face.empty()) {
-        for (const Interval& i : s.inside) result[i.medium] += i.hi - i.lo;
-    } else {
+    if (!direct) {
         // Pieces in a face are inside too: the union, per output.
         for (Interval i : on_face) {
             if (merged) i.medium = 0;

@@ -522,3 +522,61 @@ TEST_CASE("near-lossless prans: every code within the stated error, smaller, det
     CHECK_THROWS_AS(encode_lut(c, LutCodec::raw, 1), Error);
     CHECK_THROWS_AS(encode_lut(c, LutCodec::prans, 16), Error);
 }
+
+TEST_CASE("the decoder's length codes equal the integer definition at the format's extremes", "[lut][extremes]") {
+    // prans_length_column() computes SPEC.md's length code in binary64
+    // lanes (SSE2, AVX2 where the CPU has it, or scalar), exact only under
+    // the limits on positions, mul and shift; prans_length_code() is the
+    // definition in 64-bit integers. Cells at the grid's corners (voxel 0
+    // and 65535, offsets 0 and 65535) and random ones; mul and shift at
+    // their limits and between; 8- and 16-bit codes.
+    std::mt19937 rng(20261217);
+    const uint16_t corners[] = {0, 1, 65534, 65535};
+    std::vector<uint8_t> cells;
+    auto put16 = [&](uint16_t v) {
+        cells.push_back(uint8_t(v & 0xFF));
+        cells.push_back(uint8_t(v >> 8));
+    };
+    for (uint32_t c = 0; c < 67; ++c) {
+        for (size_t a = 0; a < 3; ++a) put16(c < 16 ? corners[(c >> a) & 3] : uint16_t(rng()));
+        for (size_t a = 0; a < 3; ++a) put16(c < 16 ? corners[(c + a) & 3] * uint16_t(c & 1) : uint16_t(rng()));
+    }
+    const uint32_t m = uint32_t(cells.size() / 12);
+    std::vector<std::array<int64_t, 3>> pos(m);
+    std::vector<double> x(m), y(m), z(m);
+    for (uint32_t i = 0; i < m; ++i) {
+        pos[i] = lut_detail::prans_position(cells.data() + 12 * i);
+        x[i] = double(pos[i][0]);
+        y[i] = double(pos[i][1]);
+        z[i] = double(pos[i][2]);
+    }
+    // The farthest corners are 2^24 sqrt(3) apart in positions: codes from
+    // 0 to saturated for every mul and shift below.
+    const uint32_t muls[] = {1u, 3u, 1000003u, prans_max_length_mul, uint32_t(rng()) & prans_max_length_mul};
+    const uint32_t shifts[] = {1u, 12u, 25u, 33u, 40u, 51u, prans_max_length_shift};
+    const bool paths[] = {false, true};
+    size_t compared = 0, saturated = 0, zero = 0;
+    for (uint32_t mul : muls)
+        for (uint32_t shift : shifts)
+            for (uint32_t bits : {8u, 16u})
+                for (bool avx2 : paths) {
+                    CAPTURE(mul, shift, bits, avx2);
+                    const uint32_t max_code = (1u << bits) - 1;
+                    std::vector<int32_t> len(m);
+                    for (uint32_t j = 0; j < m; ++j) {
+                        const lut_detail::PransLengthColumn column(x.data(), y.data(), z.data(), j, mul, shift, max_code);
+                        lut_detail::prans_length_column(column, j, len.data(), avx2);
+                        for (uint32_t i = 0; i <= j; ++i) {
+                            const uint32_t want = lut_detail::prans_length_code(pos[i], pos[j], mul, shift, max_code);
+                            if (uint32_t(len[i]) != want) FAIL("chord " << i << "-" << j << ": " << len[i] << " != " << want);
+                            ++compared;
+                            saturated += want == max_code;
+                            zero += want == 0;
+                        }
+                    }
+                }
+    // Both ends of the code range were reached, and the middle.
+    CHECK(saturated > 0);
+    CHECK(zero > 0);
+    CHECK(compared - saturated - zero > compared / 8);
+}

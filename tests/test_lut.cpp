@@ -554,7 +554,14 @@ TEST_CASE("the decoder's length codes equal the integer definition at the format
     // 0 to saturated for every mul and shift below.
     const uint32_t muls[] = {1u, 3u, 1000003u, prans_max_length_mul, uint32_t(rng()) & prans_max_length_mul};
     const uint32_t shifts[] = {1u, 12u, 25u, 33u, 40u, 51u, prans_max_length_shift};
-    const bool paths[] = {false, true};
+    // The AVX2 pass only where the CPU has it (it is not asked inside).
+#if LUCENT_LUT_AVX2
+    const bool paths[] = {false, lut_detail::prans_cpu_has_avx2()};
+    if (!paths[1]) WARN("this CPU has no AVX2: only the SSE2 and scalar paths run");
+#else
+    const bool paths[] = {false, false};
+    WARN("built without the AVX2 decoder passes: only the SSE2 and scalar paths run");
+#endif
     size_t compared = 0, saturated = 0, zero = 0;
     for (uint32_t mul : muls)
         for (uint32_t shift : shifts)

@@ -127,14 +127,12 @@ struct Node {
 
 // The binary hierarchy collapsed to four children a node, for traversal:
 // half the levels, and the four boxes side by side in memory.
-struct alignas(16) WideNode {
+struct WideNode {
     float lo[3][4], hi[3][4];  // the children's boxes, by axis
     uint32_t child[4];         // inner: a WideNode; leaf: its first triangle
     uint32_t count[4];         // 0 for inner children, else the leaf's triangles | its number << 3
     uint32_t children;
 };
-static_assert(sizeof(WideNode) % 16 == 0 && sizeof(LeafFilter) % 16 == 0 && sizeof(ExactTriangle) % 16 == 0,
-              "whole 16-byte blocks, for prefetch_bytes()");
 
 constexpr uint32_t leaf_size = 4;
 // Boxes grow by this many lattice steps on every side. Traversal runs in
@@ -153,12 +151,12 @@ double half_area(const float lo[3], const float hi[3]) {
 }
 
 // Asks for the cache lines of an object (or array) of `bytes` ahead of its
-// use: one prefetch per 64 bytes from p covers every line when p is
-// 16-byte aligned and bytes a multiple of 16 (the last 16 bytes cannot
-// straddle a line), as for the records prefetched here.
+// use: one prefetch every 64 bytes from p, and one for its last byte (an
+// object that starts inside a line can reach one line more than bytes / 64).
 inline void prefetch_bytes(const void* p, size_t bytes) {
     const char* c = static_cast<const char*>(p);
     for (size_t b = 0; b < bytes; b += 64) __builtin_prefetch(c + b);
+    if (bytes > 0) __builtin_prefetch(c + bytes - 1);
 }
 
 int sign_of(i128 v) { return (v > 0) - (v < 0); }

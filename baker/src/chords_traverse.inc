@@ -41,7 +41,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     const double tolerance = surface_steps;
     const bool one_group = count <= LW;
     const LV t_hi = L_SET1(1.0f + box_t_margin);
-    // Depth-first: at most one pending sibling per level.
+    // Depth-first: at most three pending siblings per level.
     if (s.stack.size() < 3 * max_depth + 8) s.stack.resize(3 * max_depth + 8);
     StackEntry* stack = s.stack.data();
     size_t top = 0;
@@ -217,8 +217,8 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         // leaf visit reads (its filter block, its triangles' exact records)
         // and the inner children pushed are prefetched meanwhile. A table's
         // fans sweep the whole hierarchy, larger than the L2 cache on the
-        // bottle (1.15x on its fans, measured; the torus and the
-        // cube-cavity, whose triangles are fewer, gain nothing).
+        // bottle (1.04x on its fans, measured alone; the torus and the
+        // cube-cavity, whose triangles are fewer, gain next to nothing).
         uint32_t leaf_mask[4];
         uint32_t leaf_children = 0;
         for (uint32_t c = 0; c < node.children; ++c) {

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <type_traits>
 
 namespace lucent {
@@ -158,12 +159,13 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0);
 
     // Pass 1, forward: each entry's slot (its context and token, which the
-    // rANS pass reads back: two bytes an entry, half the float table that
-    // is gone by now, so recomputing the predictions is not needed), the
-    // token counts per context, and the extra bits.
+    // rANS pass reads back instead of recomputing the predictions: two
+    // bytes an entry, uninitialized until pass 1 writes every one, freed
+    // before the output is built), the token counts per context, and the
+    // extra bits.
     static_assert(prans_contexts * prans_tokens <= 65536, "a slot fits 16 bits");
     const uint64_t entries = packed_count(m);
-    std::vector<uint16_t> slots(static_cast<size_t>(entries));
+    std::unique_ptr<uint16_t[]> slots(new uint16_t[size_t(entries)]);
     std::vector<uint64_t> counts(size_t(prans_contexts) * prans_tokens, 0);
     std::vector<uint8_t> extra;
     uint64_t pending = 0;  // extra bits not yet stored, the first in bit 0
@@ -205,10 +207,11 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
             sum += freq[size_t(c) * prans_tokens + s];
         }
     }
-    // s / f as a multiply: floor(s * (floor(2^64 / f) + 1) / 2^64) is
-    // floor(s / f) for every s < 2^32 and 2 <= f < 2^32 (the product's
-    // excess, below s / 2^64 < 2^-32, cannot reach the next integer, which
-    // is at least 1 / f away). f = 1 takes s itself (magic 0, add_s set).
+    // s / f as a multiply: floor(s * magic / 2^64) with magic =
+    // floor((2^64 - 1) / f) + 1 (the ceiling of 2^64 / f) is floor(s / f)
+    // for every s < 2^32 and 2 <= f < 2^32 (the product's excess, below
+    // s / 2^64 < 2^-32, cannot reach the next integer, which is at least
+    // 1 / f away). f = 1 takes s itself (magic 0, add_s set).
     std::vector<uint64_t> magic(freq.size());
     std::vector<uint32_t> add_s(freq.size());
     for (size_t k = 0; k < freq.size(); ++k) {
@@ -233,6 +236,7 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
         const uint32_t quotient = uint32_t((unsigned __int128)s * magic[at] >> 64) + (s & add_s[at]);
         s = (quotient << prans_prob_bits) + (s - quotient * f) + cum[at];
     }
+    slots.reset();
     std::reverse(words.begin(), words.end());
 
     std::vector<uint8_t> out;
@@ -483,11 +487,19 @@ std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t 
     out.insert(out.end(), records.begin(), records.end());
     end_section(0, start);
 
-    // The channels' codec data are independent: encoded side by side.
+    // The channels' codec data are independent: encoded side by side, all
+    // of them for 8-bit codes, half of them at a time for 16-bit ones. Each
+    // channel in flight holds two bytes an entry of slots; a bake has freed
+    // the float table's four (make_lut) but holds its codes' one or two, so
+    // with 16-bit codes all channels at once would raise its peak (the
+    // bottle at 56, two channels, peak RSS: 299.7 MB before the slots,
+    // 312.8 MB with both channels in flight, 300.2 MB with one).
     std::vector<std::vector<uint8_t>> encoded(lut.channels.size());
+    const size_t in_flight = lut.bits == 8 ? lut.channels.size() : (lut.channels.size() + 1) / 2;
     if (prans)
-        tbb::parallel_for(size_t(0), lut.channels.size(),
-                          [&](size_t c) { encoded[c] = prans_encode(lut, c, max_error, codec); });
+        for (size_t first = 0; first < lut.channels.size(); first += in_flight)
+            tbb::parallel_for(first, std::min(lut.channels.size(), first + in_flight),
+                              [&](size_t c) { encoded[c] = prans_encode(lut, c, max_error, codec); });
     for (uint32_t c = 0; c < lut.channels.size(); ++c) {
         const LutChannel& ch = lut.channels[c];
         start = begin_section(c + 1, lut_section_channel, c);

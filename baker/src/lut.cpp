@@ -492,8 +492,8 @@ std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t 
     // channel in flight holds two bytes an entry of slots; a bake has freed
     // the float table's four (make_lut) but holds its codes' one or two, so
     // with 16-bit codes all channels at once would raise its peak (the
-    // bottle at 56, two channels, peak RSS: 299.7 MB before the slots,
-    // 312.8 MB with both channels in flight, 300.2 MB with one).
+    // bottle at 56, two channels, peak RSS: 292.7 MiB before the slots,
+    // 305.5 MiB with both channels in flight, 293.1 MiB with one).
     std::vector<std::vector<uint8_t>> encoded(lut.channels.size());
     const size_t in_flight = lut.bits == 8 ? lut.channels.size() : (lut.channels.size() + 1) / 2;
     if (prans)

@@ -587,3 +587,29 @@ TEST_CASE("the decoder's length codes equal the integer definition at the format
     CHECK(zero > 0);
     CHECK(compared - saturated - zero > compared / 8);
 }
+
+TEST_CASE("a large lossless channel round-trips and encodes to the same bytes on 1 and all threads", "[lut]") {
+    // 1500 cells, 1.1 M entries: past 2^20 entries the encoder's first pass
+    // runs in blocks of columns in parallel, whose counts and extra bits
+    // (noise gives escape tokens) are joined in order.
+    for (uint32_t bits : {8u, 16u}) {
+        CAPTURE(bits);
+        const LutContent c = make_content(1500, 1, bits, bits == 8 ? 40 : 3000, 11);
+        std::vector<uint8_t> serial;
+        {
+            tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+            serial = encode_lut(c, LutCodec::prans32, 0);
+        }
+        const std::vector<uint8_t> parallel = encode_lut(c, LutCodec::prans32, 0);
+        CHECK(serial == parallel);
+        LutView view;
+        REQUIRE(lut_parse(parallel.data(), parallel.size(), view) == LutResult::ok);
+        std::vector<uint32_t> codes;
+        REQUIRE(decode_both_ways(view, &codes) == LutResult::ok);
+        const LutChannel& ch = c.channels[0];
+        REQUIRE(codes.size() == ch.codes8.size() + ch.codes16.size());
+        size_t wrong = 0;
+        for (size_t k = 0; k < codes.size(); ++k) wrong += codes[k] != (bits == 8 ? ch.codes8[k] : ch.codes16[k]);
+        CHECK(wrong == 0);
+    }
+}

@@ -136,6 +136,37 @@ struct LengthModel {
     }
 };
 
+// Bits appended first bit first (bit 0 of byte 0 first), whole bytes
+// stored as they fill.
+struct BitWriter {
+    std::vector<uint8_t> bytes;
+    uint64_t pending = 0;  // bits not yet stored, the first in bit 0
+    uint32_t pending_bits = 0;
+
+    // The low `count` bits of v (count <= 32).
+    void put(uint32_t v, uint32_t count) {
+        pending |= uint64_t(v) << pending_bits;
+        pending_bits += count;
+        for (; pending_bits >= 8; pending_bits -= 8, pending >>= 8) bytes.push_back(uint8_t(pending));
+    }
+    // Another writer's bits after these.
+    void append(const BitWriter& other) {
+        if (pending_bits == 0) {
+            bytes.insert(bytes.end(), other.bytes.begin(), other.bytes.end());
+        } else {
+            for (uint8_t b : other.bytes) put(b, 8);
+        }
+        put(uint32_t(other.pending), other.pending_bits);
+    }
+    // The bytes, the last one padded with zero bits.
+    std::vector<uint8_t> finish() {
+        if (pending_bits > 0) bytes.push_back(uint8_t(pending));
+        pending = 0;
+        pending_bits = 0;
+        return std::move(bytes);
+    }
+};
+
 template <class T>
 std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_t>& cells, uint32_t bits,
                                         uint32_t mul, uint32_t shift, uint32_t max_error, uint32_t states) {
@@ -153,50 +184,76 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
         if (max_error == 0) return r;
         return r >= 0 ? (r + int32_t(max_error)) / step : -((-r + int32_t(max_error)) / step);
     };
-    // Column j's deficits (length code less code; near-lossless: less the
-    // code the decoder will reconstruct, which the predictions must see)
-    // in cur, column j - 1's in prev.
-    std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0);
 
     // Pass 1, forward: each entry's slot (its context and token, which the
     // rANS pass reads back instead of recomputing the predictions: two
     // bytes an entry, uninitialized until pass 1 writes every one, freed
     // before the output is built), the token counts per context, and the
-    // extra bits.
+    // extra bits. Columns [first, last) from column first - 1's deficits in
+    // prev (length code less code; near-lossless: less the code the decoder
+    // will reconstruct, which the predictions must see); cur gets column
+    // j's as it goes.
     static_assert(prans_contexts * prans_tokens <= 65536, "a slot fits 16 bits");
     const uint64_t entries = packed_count(m);
     std::unique_ptr<uint16_t[]> slots(new uint16_t[size_t(entries)]);
-    std::vector<uint64_t> counts(size_t(prans_contexts) * prans_tokens, 0);
-    std::vector<uint8_t> extra;
-    uint64_t pending = 0;  // extra bits not yet stored, the first in bit 0
-    uint32_t pending_bits = 0;
-    std::vector<int32_t> len(m + 1);
-    for (uint32_t j = 0; j < m; ++j) {
-        const uint64_t column = packed_count(j);
-        model.column(j, len.data());
-        for (uint32_t i = 0; i <= j; ++i) {
-            const int32_t pred = prans_predict(cur.data(), prev.data(), i, j);
-            const int32_t lc = len[i];
-            const int32_t e = lc - int32_t(codes[column + i]);
-            const int32_t q = quantize(e - pred);
-            cur[i] = max_error > 0 ? lc - std::clamp(lc - (pred + q * step), 0, int32_t(max_code)) : e;
-            const uint32_t u = zigzag(q);
-            const uint32_t token = prans_token(u);
-            const uint32_t slot = prans_context(prev.data(), i, j) * prans_tokens + token;
-            slots[column + i] = uint16_t(slot);
-            ++counts[slot];
-            if (token >= 16) {
-                // The token's low bits of u, first bit first (u < 2^20:
-                // token - 12 <= 20 bits, so pending stays below 28 bits).
-                const uint32_t nb = token - 12;
-                pending |= uint64_t(u & ((1u << nb) - 1)) << pending_bits;
-                pending_bits += nb;
-                for (; pending_bits >= 8; pending_bits -= 8, pending >>= 8) extra.push_back(uint8_t(pending));
+    const size_t slot_count = size_t(prans_contexts) * prans_tokens;
+    struct Part {
+        std::vector<uint64_t> counts;
+        BitWriter extra;
+    };
+    auto run_columns = [&](uint32_t first, uint32_t last, std::vector<int32_t>& prev, Part& part) {
+        std::vector<int32_t> cur(m + 1, 0), len(m + 1);
+        part.counts.assign(slot_count, 0);
+        for (uint32_t j = first; j < last; ++j) {
+            const uint64_t column = packed_count(j);
+            model.column(j, len.data());
+            for (uint32_t i = 0; i <= j; ++i) {
+                const int32_t pred = prans_predict(cur.data(), prev.data(), i, j);
+                const int32_t lc = len[i];
+                const int32_t e = lc - int32_t(codes[column + i]);
+                const int32_t q = quantize(e - pred);
+                cur[i] = max_error > 0 ? lc - std::clamp(lc - (pred + q * step), 0, int32_t(max_code)) : e;
+                const uint32_t u = zigzag(q);
+                const uint32_t token = prans_token(u);
+                const uint32_t slot = prans_context(prev.data(), i, j) * prans_tokens + token;
+                slots[column + i] = uint16_t(slot);
+                ++part.counts[slot];
+                // The token's low bits of u (u < 2^20: token - 12 <= 19).
+                if (token >= 16) part.extra.put(u & ((1u << (token - 12)) - 1), token - 12);
             }
+            std::swap(prev, cur);
         }
-        std::swap(prev, cur);
+    };
+    // Lossless, each column's predictions read the codes alone, so blocks
+    // of columns run in parallel, each from the deficits of the column
+    // before it, and their counts and bits join in order: the same slots,
+    // counts and bits as one pass (blocks of about equal entries; their
+    // number is fixed, so the bytes do not depend on the threads either).
+    // Near-lossless, each column reads the reconstruction of the one
+    // before: one block.
+    const uint32_t blocks = max_error == 0 && entries >= (uint64_t(1) << 20) ? 8 : 1;
+    std::vector<uint32_t> bounds(blocks + 1, m);
+    for (uint32_t b = 0; b < blocks; ++b)
+        bounds[b] = uint32_t(std::min<double>(m, std::floor(double(m) * std::sqrt(double(b) / blocks))));
+    std::vector<Part> parts(blocks);
+    tbb::parallel_for(uint32_t(0), blocks, [&](uint32_t b) {
+        std::vector<int32_t> prev(m + 1, 0);
+        const uint32_t first = bounds[b];
+        if (first > 0) {
+            std::vector<int32_t> len(m + 1);
+            model.column(first - 1, len.data());
+            const uint64_t column = packed_count(first - 1);
+            for (uint32_t i = 0; i < first; ++i) prev[i] = len[i] - int32_t(codes[column + i]);
+        }
+        run_columns(first, bounds[b + 1], prev, parts[b]);
+    });
+    std::vector<uint64_t> counts(slot_count, 0);
+    BitWriter extra_bits;
+    for (const Part& part : parts) {
+        for (size_t k = 0; k < slot_count; ++k) counts[k] += part.counts[k];
+        extra_bits.append(part.extra);
     }
-    if (pending_bits > 0) extra.push_back(uint8_t(pending));
+    std::vector<uint8_t> extra = extra_bits.finish();
     std::vector<uint16_t> freq(size_t(prans_contexts) * prans_tokens);
     std::vector<uint16_t> cum(freq.size());
     for (uint32_t c = 0; c < prans_contexts; ++c) {

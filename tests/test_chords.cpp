@@ -492,9 +492,9 @@ TEST_CASE("exact chords do not depend on the mesh's scale or position (1e-6 to 1
 TEST_CASE("fans given their targets' end clearances give the same bits on every kind of endpoint", "[chords][extremes]") {
     // The clearances only let the filter drop, early, the triangles at a
     // chord's end (crossed at t = 1 exactly), and the box tests start past
-    // the origin's; a fan must not change. The box
-    // in box has faces tiled in unit squares: chords in a face's plane, ends
-    // on vertices shared by coplanar triangles.
+    // the origin's; a fan must not change. The box in box has faces tiled
+    // in unit squares: chords in a face's plane, ends on vertices shared by
+    // coplanar triangles.
     Primitive boxes;
     add_tiled_box(boxes, 0, 10, false);
     add_tiled_box(boxes, 3, 7, true);

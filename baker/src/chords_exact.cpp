@@ -183,11 +183,13 @@ int shift_side(const int64_t n[3]) {
     return n[0] != 0 ? sign_of(n[0]) : n[1] != 0 ? sign_of(n[1]) : sign_of(n[2]);
 }
 
-bool has_vertex(const ExactTriangle& tri, const int64_t P[3]) {
-    for (size_t v = 0; v < 3; ++v)
-        if (tri.v[v][0] == P[0] && tri.v[v][1] == P[1] && tri.v[v][2] == P[2]) return true;
-    return false;
+// Which vertex of the triangle is P (0, 1 or 2), or 3 when none is.
+size_t vertex_index(const ExactTriangle& tri, const int64_t P[3]) {
+    size_t v = 0;
+    while (v < 3 && (tri.v[v][0] != P[0] || tri.v[v][1] != P[1] || tri.v[v][2] != P[2])) ++v;
+    return v;
 }
+bool has_vertex(const ExactTriangle& tri, const int64_t P[3]) { return vertex_index(tri, P) < 3; }
 
 struct LineCrossing {
     double t;
@@ -202,8 +204,8 @@ struct Interval {
 
 // Appends to a crossing or interval list, its fields stored in place: a
 // record built on the stack and copied in is read back by one wide load
-// from narrower stores, which stalls (store forwarding fails; the copy was
-// 3.7% of a bake's samples on the bottle).
+// from narrower stores, which cannot be forwarded (perf: the copy was 3.7%
+// of a bottle bake's samples, three quarters of them on that load).
 inline void add_crossing(std::vector<LineCrossing>& list, double t, int delta, uint16_t medium) {
     LineCrossing& c = list.emplace_back();
     c.t = t;
@@ -407,11 +409,19 @@ struct StackEntry {
     uint32_t mask;  // the rays that reach the node
 };
 
+// A triangle with the fan's origin P as a vertex, and what deciding it
+// for a chord needs (Impl::origin_ring(), once a fan).
+struct RingTriangle {
+    uint32_t k;        // triangles[k]
+    int64_t B[3], C[3];  // its next two vertices, relative to P
+    double dp;         // P's n . P - n . a, as the traversal computes it (0 up to rounding)
+};
+
 struct FanScratch {
     std::vector<StackEntry> stack;
     std::vector<uint32_t> ray_stack;  // a single ray's traversal of a subtree
     Ray rays[packet];
-    std::vector<uint32_t> ring;  // the triangles with the origin as a vertex (Impl::origin_ring())
+    std::vector<RingTriangle> ring;  // the triangles with the origin as a vertex (Impl::origin_ring())
     std::vector<Interval> inside;
     std::vector<int> winding;
     std::vector<int> start_winding;
@@ -441,7 +451,7 @@ struct ChordTracer::Impl {
 #if LUCENT_CHORDS_AVX2
     void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count) const;
 #endif
-    void origin_ring(const int64_t P[3], std::vector<uint32_t>& ring) const;
+    void origin_ring(const int64_t P[3], std::vector<RingTriangle>& ring) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
     void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
@@ -896,10 +906,11 @@ void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count
 // every chord from P meets their planes at t = 0. A point query: a node's
 // float box holds its vertices' lattice points rounded to float, rounding
 // being monotonic.
-void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<uint32_t>& ring) const {
+void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<RingTriangle>& ring) const {
     ring.clear();
     if (nodes.empty()) return;
     const float p[3] = {float(P[0]), float(P[1]), float(P[2])};
+    const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
     thread_local std::vector<uint32_t> stack;  // depth-first
     stack.assign(1, 0u);
     while (!stack.empty()) {
@@ -913,8 +924,21 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<uint32_t>& r
             stack.push_back(node.first);
             continue;
         }
-        for (uint32_t k = node.first; k < node.first + node.count; ++k)
-            if (has_vertex(triangles[k], P)) ring.push_back(k);
+        for (uint32_t k = node.first; k < node.first + node.count; ++k) {
+            const ExactTriangle& tri = triangles[k];
+            const size_t v = vertex_index(tri, P);
+            if (v == 3) continue;
+            RingTriangle& r = ring.emplace_back();
+            r.k = k;
+            for (size_t a = 0; a < 3; ++a) {
+                r.B[a] = int64_t(tri.v[(v + 1) % 3][a]) - P[a];
+                r.C[a] = int64_t(tri.v[(v + 2) % 3][a]) - P[a];
+            }
+            // The origin is a vertex, so dp is 0 up to the rounding of
+            // n . (vertex - v0): the same expression as the traversal's.
+            const TrianglePlane& plane = planes[k];
+            r.dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
+        }
     }
 }
 
@@ -924,26 +948,15 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<uint32_t>& r
 // so the traversal skips these triangles (and, past the origin's
 // clearance, the boxes around it).
 void ChordTracer::Impl::ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const {
-    const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
-    for (const uint32_t k : s.ring) {
-        const ExactTriangle& tri = triangles[k];
-        const TrianglePlane& plane = planes[k];
-        size_t v = 0;
-        while (tri.v[v][0] != P[0] || tri.v[v][1] != P[1] || tri.v[v][2] != P[2]) ++v;
-        int64_t B[3], C[3];
-        for (size_t a = 0; a < 3; ++a) {
-            B[a] = int64_t(tri.v[(v + 1) % 3][a]) - P[a];
-            C[a] = int64_t(tri.v[(v + 2) % 3][a]) - P[a];
-        }
-        // The origin is a vertex, so dp is 0 up to the rounding of
-        // n . (vertex - v0): the same expressions as the traversal's.
-        const double dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
+    for (const RingTriangle& ring : s.ring) {
+        const ExactTriangle& tri = triangles[ring.k];
+        const TrianglePlane& plane = planes[ring.k];
         for (size_t r = 0; r < count; ++r) {
             Ray& ray = s.rays[r];
             int side0;
-            if (origin_vertex_side(tri, plane.nf, ray.d, ray.df, ray.dabs, B, C, side0))
+            if (origin_vertex_side(tri, plane.nf, ray.d, ray.df, ray.dabs, ring.B, ring.C, side0))
                 add_crossing(ray.crossings, 0.0, -side0, tri.medium);
-            add_if_in_plane(tri, plane, dp, P, ray);
+            add_if_in_plane(tri, plane, ring.dp, P, ray);
         }
     }
 }

@@ -40,9 +40,12 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;
     const double tolerance = surface_steps;
     const bool one_group = count <= LW;
-    const LV t_hi = L_SET1(1.0f + box_t_margin);
-    // Depth-first: at most three pending siblings per level.
-    if (s.stack.size() < 3 * max_depth + 8) s.stack.resize(3 * max_depth + 8);
+    const float t_end = 1.0f + box_t_margin;  // the box tests' end, every ray's
+    const LV t_hi = L_SET1(t_end);
+    // Depth-first: at most three pending siblings per level, for the
+    // packet's stack and a single ray's alike.
+    const size_t stack_size = 3 * max_depth + 8;
+    if (s.stack.size() < stack_size) s.stack.resize(stack_size);
     StackEntry* stack = s.stack.data();
     size_t top = 0;
     // The rays of `in` whose chord meets the node's box: group g's lanes.
@@ -178,26 +181,30 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     // A subtree that few rays reach is traversed by each of them alone: one
     // test of a node's four boxes a ray, where the packet's tests every
     // vector of the packet against each box.
-    if (s.ray_stack.size() < 3 * max_depth + 8) s.ray_stack.resize(3 * max_depth + 8);
+    if (s.ray_stack.size() < stack_size) s.ray_stack.resize(stack_size);
     uint32_t* ray_stack = s.ray_stack.data();
+    // What visiting child c of a node will read: the inner node, or the
+    // leaf's filter block and its triangles' exact records.
+    auto prefetch_child = [&](const WideNode& node, uint32_t c) {
+        if (node.count[c] == 0) {
+            prefetch_bytes(&wide[node.child[c]], sizeof(WideNode));
+        } else {
+            prefetch_bytes(&filters[node.count[c] >> 3], sizeof(LeafFilter));
+            prefetch_bytes(&triangles[node.child[c]], (node.count[c] & 7) * sizeof(ExactTriangle));
+        }
+    };
     auto single_ray = [&](uint32_t subtree, size_t r) {
         const float ray_inv[3] = {inv[0][r], inv[1][r], inv[2][r]};
-        const float start = t_start[r], end = 1.0f + box_t_margin;
         size_t ray_top = 0;
         ray_stack[ray_top++] = subtree;
         while (ray_top > 0) {
             const WideNode& node = wide[ray_stack[--ray_top]];
             uint32_t leaf_children = 0;
-            for (uint32_t hit = ray_node_mask(node, o, ray_inv, start, end); hit != 0; hit &= hit - 1) {
+            for (uint32_t hit = ray_node_mask(node, o, ray_inv, t_start[r], t_end); hit != 0; hit &= hit - 1) {
                 const uint32_t c = uint32_t(__builtin_ctz(hit));
-                if (node.count[c] == 0) {
-                    ray_stack[ray_top++] = node.child[c];
-                    prefetch_bytes(&wide[node.child[c]], sizeof(WideNode));
-                } else {
-                    leaf_children |= 1u << c;
-                    prefetch_bytes(&filters[node.count[c] >> 3], sizeof(LeafFilter));
-                    prefetch_bytes(&triangles[node.child[c]], (node.count[c] & 7) * sizeof(ExactTriangle));
-                }
+                prefetch_child(node, c);
+                if (node.count[c] == 0) ray_stack[ray_top++] = node.child[c];
+                else leaf_children |= 1u << c;
             }
             for (uint32_t left = leaf_children; left != 0; left &= left - 1) {
                 const uint32_t c = uint32_t(__builtin_ctz(left));
@@ -225,14 +232,12 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             const uint32_t mask = box_mask(node.lo[0][c], node.lo[1][c], node.lo[2][c], node.hi[0][c], node.hi[1][c],
                                            node.hi[2][c], entry.mask);
             if (mask == 0) continue;
+            prefetch_child(node, c);
             if (node.count[c] == 0) {
                 stack[top++] = StackEntry{node.child[c], mask};
-                prefetch_bytes(&wide[node.child[c]], sizeof(WideNode));
             } else {
                 leaf_mask[c] = mask;
                 leaf_children |= 1u << c;
-                prefetch_bytes(&filters[node.count[c] >> 3], sizeof(LeafFilter));
-                prefetch_bytes(&triangles[node.child[c]], (node.count[c] & 7) * sizeof(ExactTriangle));
             }
         }
         for (uint32_t left = leaf_children; left != 0; left &= left - 1) {

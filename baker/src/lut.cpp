@@ -134,6 +134,14 @@ struct LengthModel {
         const lut_detail::PransLengthColumn lengths(x.data(), y.data(), z.data(), j, mul, shift, max_code);
         lut_detail::prans_length_column(lengths, j, len, avx2);
     }
+    // Column j's deficits against codes, deficit[i] = len[i] - code for
+    // i <= j (len: the column's length codes, left there).
+    template <class T>
+    void deficits(uint32_t j, const T* codes, int32_t* len, int32_t* deficit) const {
+        column(j, len);
+        const uint64_t at = packed_count(j);
+        for (uint32_t i = 0; i <= j; ++i) deficit[i] = len[i] - int32_t(codes[at + i]);
+    }
 };
 
 // Bits appended first bit first (bit 0 of byte 0 first), whole bytes
@@ -241,9 +249,7 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
         const uint32_t first = bounds[b];
         if (first > 0) {
             std::vector<int32_t> len(m + 1);
-            model.column(first - 1, len.data());
-            const uint64_t column = packed_count(first - 1);
-            for (uint32_t i = 0; i < first; ++i) prev[i] = len[i] - int32_t(codes[column + i]);
+            model.deficits(first - 1, codes, len.data(), prev.data());
         }
         run_columns(first, bounds[b + 1], prev, parts[b]);
     });
@@ -254,8 +260,8 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
         extra_bits.append(part.extra);
     }
     std::vector<uint8_t> extra = extra_bits.finish();
-    std::vector<uint16_t> freq(size_t(prans_contexts) * prans_tokens);
-    std::vector<uint16_t> cum(freq.size());
+    std::vector<uint16_t> freq(slot_count);
+    std::vector<uint16_t> cum(slot_count);
     for (uint32_t c = 0; c < prans_contexts; ++c) {
         normalize(&counts[size_t(c) * prans_tokens], &freq[size_t(c) * prans_tokens]);
         uint32_t sum = 0;
@@ -353,9 +359,9 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
     ch.scale = largest > 0.0f ? double(largest) / max_code : 0.0;
     // min(max_code, floor(x)) as floor(min(max_code, x)), the floor a
     // conversion (x >= 0.5): no libm call per value. A NaN quotient (an
-    // infinite thickness) still gives max_code.
-    // Without branches, so that blocks of values convert in vector lanes
-    // (ch.scale is positive whenever some value is).
+    // infinite thickness) still gives max_code. Without branches, so that
+    // blocks of values convert in vector lanes (ch.scale is positive
+    // whenever some value is).
     const double scale = ch.scale > 0.0 ? ch.scale : 1.0;
     auto code = [&](float d) -> uint32_t {
         const double q = std::min<double>(max_code, double(d) / scale + 0.5);
@@ -413,14 +419,10 @@ double estimate_bits(const T* codes, const std::vector<uint8_t>& cells, uint32_t
     std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0), len(m + 1);
     double extra = 0.0;
     for (uint32_t j = 0; j < m; j += stride) {
-        if (j > 0) {
-            model.column(j - 1, len.data());
-            for (uint32_t i = 0; i < j; ++i) prev[i] = len[i] - int32_t(codes[packed_count(j - 1) + i]);
-        }
-        model.column(j, len.data());
+        if (j > 0) model.deficits(j - 1, codes, len.data(), prev.data());
+        model.deficits(j, codes, len.data(), cur.data());
         for (uint32_t i = 0; i <= j; ++i) {
             const int32_t pred = prans_predict(cur.data(), prev.data(), i, j);
-            cur[i] = len[i] - int32_t(codes[packed_count(j) + i]);
             const uint32_t token = prans_token(zigzag(cur[i] - pred));
             ++counts[size_t(prans_context(prev.data(), i, j)) * prans_tokens + token];
             if (token >= 16) extra += token - 12;

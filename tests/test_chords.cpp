@@ -19,6 +19,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -166,6 +167,73 @@ void add_tiled_box(Primitive& p, int lo, int hi, bool inward) {
         }
 }
 
+// The boundary of a union of unit cubes (cells [x, x+1] x [y, y+1] x [z, z+1]
+// of `filled`), each unit square between a filled and an empty cell as two
+// outward triangles: closed, oriented, its flat sides tiled in squares.
+void add_unit_cubes(Primitive& p, const std::vector<std::array<int, 3>>& filled) {
+    auto has = [&](int x, int y, int z) {
+        return std::find(filled.begin(), filled.end(), std::array<int, 3>{x, y, z}) != filled.end();
+    };
+    for (const auto& c : filled)
+        for (size_t axis = 0; axis < 3; ++axis)
+            for (int side = 0; side < 2; ++side) {
+                std::array<int, 3> n = c;
+                n[axis] += side ? 1 : -1;
+                if (has(n[0], n[1], n[2])) continue;
+                const size_t u = (axis + 1) % 3, v = (axis + 2) % 3;
+                const uint32_t base = uint32_t(p.positions.size());
+                for (int k = 0; k < 4; ++k) {
+                    Vec3 x{double(c[0]), double(c[1]), double(c[2])};
+                    x[axis] += side;
+                    x[u] += (k == 1 || k == 2) ? 1 : 0;
+                    x[v] += k >= 2 ? 1 : 0;
+                    p.positions.push_back(x);
+                }
+                // (u, v) counter-clockwise faces +axis.
+                const uint32_t quad[2][3] = {{0, 1, 2}, {0, 2, 3}};
+                for (const auto& t : quad) {
+                    p.indices.push_back(base + t[0]);
+                    p.indices.push_back(base + (side ? t[1] : t[2]));
+                    p.indices.push_back(base + (side ? t[2] : t[1]));
+                }
+            }
+}
+
+// Length of [p, q] inside the union of the closed unit cubes of `filled`.
+double unit_cubes_length(const Vec3& p, const Vec3& q, const std::vector<std::array<int, 3>>& filled) {
+    const Vec3 d = sub(q, p);
+    std::vector<std::pair<double, double>> pieces;
+    for (const auto& c : filled) {
+        double t0 = 0.0, t1 = 1.0;
+        bool empty = false;
+        for (size_t a = 0; a < 3 && !empty; ++a) {
+            const double lo = c[a], hi = c[a] + 1.0;
+            if (d[a] == 0.0) {
+                empty = p[a] < lo || p[a] > hi;
+                continue;
+            }
+            double x = (lo - p[a]) / d[a], y = (hi - p[a]) / d[a];
+            if (x > y) std::swap(x, y);
+            t0 = std::max(t0, x);
+            t1 = std::min(t1, y);
+        }
+        if (!empty && t1 > t0) pieces.emplace_back(t0, t1);
+    }
+    std::sort(pieces.begin(), pieces.end());
+    double total = 0.0, a = 0.0, b = -1.0;
+    for (const auto& x : pieces) {
+        if (x.first > b) {
+            if (b > a) total += b - a;
+            a = x.first;
+            b = x.second;
+        } else {
+            b = std::max(b, x.second);
+        }
+    }
+    if (b > a) total += b - a;
+    return total * length(d);
+}
+
 TEST_CASE("exact chords: box in box with centre endpoints, through edges and vertices, equal the exact value", "[chords][extremes]") {
     Primitive p;
     add_tiled_box(p, 0, 10, false);
@@ -220,6 +288,90 @@ TEST_CASE("exact chords: chords lying in a face count as inside (surface endpoin
             wrong += std::fabs(got - want) > tol;
         }
     CHECK(in_face > 1000);
+    CHECK(wrong == 0);
+}
+
+TEST_CASE("chords lying in a flat face take their whole length without a traversal and only over the face", "[chords][extremes]") {
+    // Box in box, every side tiled in unit squares: twelve flat faces. The
+    // chords between its cells' surface points, with the faces and traced,
+    // differ by rounding at most, and a fan equals its chords one by one.
+    {
+        Primitive p;
+        add_tiled_box(p, 0, 10, false);
+        add_tiled_box(p, 3, 7, true);
+        const CellsResult r = cells_of(scene_of_media({p}), 12);
+        const ChordTracer faces(r.solid_ptrs, r.cells.grid);
+        ::setenv("LUCENT_NO_FACE_REGIONS", "1", 1);
+        const ChordTracer traced(r.solid_ptrs, r.cells.grid);
+        ::unsetenv("LUCENT_NO_FACE_REGIONS");
+        CHECK(faces.flat_faces() == 12);
+        CHECK(traced.flat_faces() == 0);
+        std::vector<Vec3> points;
+        for (const Cell& c : r.cells.cells) points.push_back(c.point);
+        const size_t m = points.size();
+        std::vector<double> fan(m), fan_traced(m);
+        size_t in_face = 0, differ = 0, fan_differ = 0;
+        double worst = 0.0;
+        for (size_t j = 0; j < m; j += 7) {
+            faces.fan(points[j], points.data(), m, false, fan.data());
+            traced.fan(points[j], points.data(), m, false, fan_traced.data());
+            for (size_t i = 0; i < m; ++i) {
+                const Vec3& a = points[j];
+                const Vec3& b = points[i];
+                for (size_t ax = 0; ax < 3; ++ax) in_face += a[ax] == b[ax] && (a[ax] == 0 || a[ax] == 10);
+                const double err = std::fabs(fan[i] - fan_traced[i]);
+                worst = std::max(worst, err);
+                differ += err > 1e-12 * length(sub(b, a));
+                if (i % 5 == 0) {
+                    double one = 0.0;
+                    faces.thickness(a, b, false, &one);
+                    fan_differ += one != fan[i];
+                }
+            }
+        }
+        CAPTURE(worst);
+        CHECK(in_face > 1000);
+        CHECK(differ == 0);
+        CHECK(fan_differ == 0);
+    }
+    // An L-shaped block (its top and bottom faces not convex: no flat face)
+    // and, beside it across a gap of one, a box whose top is in the same
+    // plane (a face of its own): chords between points on the tops are in
+    // that plane, over the faces or not, and equal the exact length inside
+    // the cubes.
+    std::vector<std::array<int, 3>> cubes;
+    for (int x = 0; x < 4; ++x)
+        for (int y = 0; y < 4; ++y)
+            for (int z = 0; z < 3; ++z)
+                if (x < 2 || y < 2) cubes.push_back({x, y, z});
+    for (int x = 5; x < 8; ++x)
+        for (int y = 0; y < 3; ++y)
+            for (int z = 0; z < 3; ++z) cubes.push_back({x, y, z});
+    Primitive p;
+    add_unit_cubes(p, cubes);
+    const CellsResult r = cells_of(scene_of_media({p}), 12);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    // Flat faces: the L's six sides (each at least 3 wide, wider than two
+    // voxels) and the box's six; not the L's top and bottom.
+    CHECK(tracer.flat_faces() == 12);
+    const double tol = 1e-7 * diagonal(r);
+    std::vector<Vec3> top;
+    for (int x = 0; x < 8; ++x)
+        for (int y = 0; y < 4; ++y)
+            for (double fx : {0.25, 0.5})
+                for (double fy : {0.25, 0.75}) top.push_back({x + fx, y + fy, 3.0});
+    const size_t n = top.size();
+    std::vector<double> fan(n);
+    size_t wrong = 0, partial = 0;
+    for (size_t j = 0; j < n; ++j) {
+        tracer.fan(top[j], top.data(), n, false, fan.data());
+        for (size_t i = 0; i < n; ++i) {
+            const double want = unit_cubes_length(top[j], top[i], cubes);
+            wrong += std::fabs(fan[i] - want) > tol;
+            partial += want > 0.0 && want < length(sub(top[i], top[j])) - 1e-9;
+        }
+    }
+    CHECK(partial > 500);  // chords leaving the faces they start in
     CHECK(wrong == 0);
 }
 

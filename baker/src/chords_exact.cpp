@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <numeric>
 
 // x86-64 with GCC: an AVX2 build of the traversal, chosen at run time (the
 // rest of the library stays at the baseline instruction set). Clang does not
@@ -417,7 +418,43 @@ struct RingTriangle {
     double dp;         // P's n . P - n . a, as the traversal computes it (0 up to rounding)
 };
 
+// A flat convex face: the triangles of one medium in one plane (exactly,
+// in the lattice) that share edges and together form a convex polygon, a
+// cube's side tiled in squares for one. A chord whose endpoints both lie in
+// the plane (within the tolerance) and over the polygon lies over it all
+// the way, so it is inside the closed solid along all of its length: the
+// union of its pieces in the face's triangles (add_face_overlap()) is the
+// whole chord, whatever else it crosses. fan() answers such chords without
+// a traversal (Impl::full_in_face()), where they cost the most: every
+// triangle along them is in their plane.
+struct FaceRegion {
+    uint32_t plane;      // planes[plane], one of its triangles': the in-plane test
+    uint32_t first;      // its corners: region_corners[first, first + count)
+    uint32_t count;
+    uint16_t medium;
+    uint8_t u, w;        // the projection add_face_overlap() uses: the normal's largest axis dropped
+};
+
+// A corner of a FaceRegion in its projection (lattice units), counter-
+// clockwise: a point is over the polygon when it is left of or on every
+// side (orient2d >= 0).
+struct Corner {
+    int64_t u, w;
+};
+
+// A face region whose plane the fan's origin lies in, over it, and the
+// origin's dp against that plane (as add_if_in_plane() takes it).
+struct OriginFace {
+    double nf[3];      // the plane's n, rounded (TrianglePlane's)
+    double dp;
+    double tolerance;  // surface_steps |n|
+    uint32_t region;
+};
+
 struct FanScratch {
+    std::vector<OriginFace> faces;  // Impl::origin_ring()'s
+    std::vector<uint32_t> ray_target;  // the target of each ray of a packet
+    int64_t origin[3];                 // the fan's, in the lattice
     std::vector<StackEntry> stack;
     std::vector<uint32_t> ray_stack;  // a single ray's traversal of a subtree
     Ray rays[packet];
@@ -438,6 +475,12 @@ struct ChordTracer::Impl {
     uint32_t leaves = 0;
     std::vector<Node> nodes;
     std::vector<WideNode> wide;  // nodes collapsed; wide[0] holds nodes[0]'s children
+    std::vector<FaceRegion> regions;
+    std::vector<Corner> region_corners;
+    std::vector<uint32_t> triangle_region;  // triangles[k]'s region, or no_region
+    static constexpr uint32_t no_region = ~0u;
+    static constexpr double min_region_voxels = 2.0;  // build_regions()
+    bool use_regions = true;  // LUCENT_NO_FACE_REGIONS unset
     uint32_t max_depth = 0;  // the traversal stack needs at most 3 max_depth + 1 entries
 
     void build(const std::vector<const Solid*>& solids, const Grid& grid);
@@ -451,7 +494,10 @@ struct ChordTracer::Impl {
 #if LUCENT_CHORDS_AVX2
     void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count) const;
 #endif
-    void origin_ring(const int64_t P[3], std::vector<RingTriangle>& ring) const;
+    void build_regions(double voxel_steps);
+    bool over_region(const FaceRegion& region, const int64_t Q[3]) const;
+    void origin_ring(const int64_t P[3], FanScratch& s) const;
+    bool full_in_face(const FanScratch& s, const int64_t d[3], bool merged) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
     void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
     void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
@@ -556,6 +602,274 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
             f.plane_near[lane] = float(error + 1.01 * surface_steps * tri.n_length);
         }
     }
+    build_regions(grid.voxel_size * lattice.scale);
+}
+
+namespace {
+
+// orient2d(a, b, c) in the projection: > 0 when c is left of a -> b. The
+// lattice's differences fit 31 bits, their products 62: exact in 128.
+i128 orient2d(const Corner& a, const Corner& b, const Corner& c) {
+    return i128(b.u - a.u) * (c.w - a.w) - i128(b.w - a.w) * (c.u - a.u);
+}
+
+}  // namespace
+
+// The flat convex faces (FaceRegion). Triangles are grouped by medium and
+// oriented plane (the normal divided by the gcd of its parts, and its
+// offset), then by shared edges; a group becomes a region when every edge
+// in it is shared by two of its triangles in opposite directions or is on
+// its boundary, the boundary is one loop, and the loop (collinear corners
+// dropped) turns left at every corner and winds once, and the triangles'
+// areas sum to the polygon's: then the triangles cover the polygon once.
+// Deterministic: every step sorts.
+void ChordTracer::Impl::build_regions(double voxel_steps) {
+    triangle_region.assign(triangles.size(), no_region);
+    struct Key {
+        uint16_t medium;
+        int64_t n[3];
+        i128 offset;
+        uint32_t k;
+    };
+    std::vector<Key> keys(triangles.size());
+    for (uint32_t k = 0; k < triangles.size(); ++k) {
+        const ExactTriangle& tri = triangles[k];
+        Key& key = keys[k];
+        const int64_t g = std::gcd(std::gcd(tri.n[0], tri.n[1]), tri.n[2]);  // > 0: no degenerate triangles
+        key.medium = tri.medium;
+        for (size_t a = 0; a < 3; ++a) key.n[a] = tri.n[a] / g;
+        key.offset = i128(key.n[0]) * tri.v[0][0] + i128(key.n[1]) * tri.v[0][1] + i128(key.n[2]) * tri.v[0][2];
+        key.k = k;
+    }
+    const auto same_plane = [](const Key& a, const Key& b) {
+        return a.medium == b.medium && a.n[0] == b.n[0] && a.n[1] == b.n[1] && a.n[2] == b.n[2] &&
+               a.offset == b.offset;
+    };
+    std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+        if (a.medium != b.medium) return a.medium < b.medium;
+        for (size_t c = 0; c < 3; ++c)
+            if (a.n[c] != b.n[c]) return a.n[c] < b.n[c];
+        if (a.offset != b.offset) return a.offset < b.offset;
+        return a.k < b.k;
+    });
+    using Point = std::array<int32_t, 3>;
+    std::vector<Point> points;
+    struct Edge {
+        uint32_t lo, hi;  // its ends' numbers in points, lo < hi
+        uint32_t t;       // the triangle (its place in the group)
+        bool forward;     // the triangle runs lo -> hi
+    };
+    std::vector<Edge> edges;
+    std::vector<uint32_t> parent;
+    std::vector<uint8_t> bad;
+    for (size_t g0 = 0; g0 < keys.size();) {
+        size_t g1 = g0 + 1;
+        while (g1 < keys.size() && same_plane(keys[g0], keys[g1])) ++g1;
+        const uint32_t group = uint32_t(g1 - g0);
+        const size_t group_begin = g0;
+        g0 = g1;
+        // No face in a group narrower than the least width (most are single
+        // triangles of a curved surface): its box bounds every polygon's.
+        int32_t lo[3], hi[3];
+        for (size_t a = 0; a < 3; ++a) lo[a] = hi[a] = triangles[keys[group_begin].k].v[0][a];
+        for (size_t i = group_begin; i < g1; ++i)
+            for (size_t v = 0; v < 3; ++v)
+                for (size_t a = 0; a < 3; ++a) {
+                    lo[a] = std::min(lo[a], triangles[keys[i].k].v[v][a]);
+                    hi[a] = std::max(hi[a], triangles[keys[i].k].v[v][a]);
+                }
+        double widest = 0.0;
+        for (size_t a = 0; a < 3; ++a) widest = std::max(widest, double(hi[a]) - lo[a]);
+        if (widest < min_region_voxels * voxel_steps) continue;
+        // The group's corners numbered, its edges listed.
+        points.clear();
+        for (size_t i = group_begin; i < g1; ++i)
+            for (size_t v = 0; v < 3; ++v) {
+                const int32_t* x = triangles[keys[i].k].v[v];
+                points.push_back({x[0], x[1], x[2]});
+            }
+        std::sort(points.begin(), points.end());
+        points.erase(std::unique(points.begin(), points.end()), points.end());
+        const auto number = [&](const int32_t* x) {
+            return uint32_t(std::lower_bound(points.begin(), points.end(), Point{x[0], x[1], x[2]}) - points.begin());
+        };
+        edges.clear();
+        for (uint32_t t = 0; t < group; ++t) {
+            const ExactTriangle& tri = triangles[keys[group_begin + t].k];
+            for (size_t e = 0; e < 3; ++e) {
+                const uint32_t a = number(tri.v[e]), b = number(tri.v[(e + 1) % 3]);
+                edges.push_back(Edge{std::min(a, b), std::max(a, b), t, a < b});
+            }
+        }
+        std::sort(edges.begin(), edges.end(), [](const Edge& a, const Edge& b) {
+            return a.lo != b.lo ? a.lo < b.lo : a.hi != b.hi ? a.hi < b.hi : a.t < b.t;
+        });
+        // Triangles joined across their shared edges (union-find).
+        parent.resize(group);
+        std::iota(parent.begin(), parent.end(), 0u);
+        bad.assign(group, 0);
+        const auto root = [&](uint32_t t) {
+            while (parent[t] != t) t = parent[t] = parent[parent[t]];
+            return t;
+        };
+        for (size_t i = 0; i < edges.size();) {
+            size_t j = i + 1;
+            while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
+            if (j - i == 2 && edges[i].forward != edges[i + 1].forward) {
+                parent[root(edges[i].t)] = root(edges[i + 1].t);
+            } else if (j - i > 1) {
+                for (size_t k = i; k < j; ++k) bad[edges[k].t] = 1;  // not a manifold, oriented sheet here
+            }
+            i = j;
+        }
+        for (uint32_t t = 0; t < group; ++t)
+            if (bad[t]) bad[root(t)] = 1;
+        // Each component: its boundary (the edges used once), as a loop.
+        const ExactTriangle& first_tri = triangles[keys[group_begin].k];
+        size_t k = 0;
+        for (size_t a = 1; a < 3; ++a)
+            if (std::llabs(first_tri.n[a]) > std::llabs(first_tri.n[k])) k = a;
+        const uint8_t u = uint8_t((k + 1) % 3), w = uint8_t((k + 2) % 3);
+        const bool flip = first_tri.n[k] < 0;  // the projection mirrors the triangles
+        std::vector<uint32_t> order(group);
+        std::iota(order.begin(), order.end(), 0u);
+        std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+            const uint32_t ra = root(a), rb = root(b);
+            return ra != rb ? ra < rb : a < b;
+        });
+        // The boundary edges (used once), directed as their triangles run
+        // them, by component.
+        struct Side {
+            uint32_t comp, from, to;
+        };
+        std::vector<Side> sides;
+        for (size_t i = 0; i < edges.size();) {
+            size_t j = i + 1;
+            while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
+            if (j - i == 1)
+                sides.push_back(edges[i].forward ? Side{root(edges[i].t), edges[i].lo, edges[i].hi}
+                                                 : Side{root(edges[i].t), edges[i].hi, edges[i].lo});
+            i = j;
+        }
+        std::sort(sides.begin(), sides.end(), [](const Side& a, const Side& b) {
+            return a.comp != b.comp ? a.comp < b.comp : a.from != b.from ? a.from < b.from : a.to < b.to;
+        });
+        for (size_t c0 = 0; c0 < order.size();) {
+            const uint32_t comp = root(order[c0]);
+            size_t c1 = c0 + 1;
+            while (c1 < order.size() && root(order[c1]) == comp) ++c1;
+            const size_t begin = c0;
+            c0 = c1;
+            if (bad[comp]) continue;
+            const auto by_comp = [](const Side& a, uint32_t c) { return a.comp < c; };
+            const auto first_side = std::lower_bound(sides.begin(), sides.end(), comp, by_comp);
+            const auto last_side = std::lower_bound(first_side, sides.end(), comp + 1, by_comp);
+            std::vector<std::pair<uint32_t, uint32_t>> next;  // (from, to), sorted
+            for (auto it = first_side; it != last_side; ++it) next.emplace_back(it->from, it->to);
+            bool ok = next.size() >= 3;
+            for (size_t i = 1; i < next.size() && ok; ++i) ok = next[i].first != next[i - 1].first;
+            if (!ok) continue;  // a corner with two ways on: not one simple loop
+            // One loop through every boundary edge, back at its start only
+            // at the end (else a hole, or two patches meeting at a corner).
+            std::vector<Corner> loop;
+            const uint32_t start = next[0].first;
+            uint32_t at = start;
+            for (size_t steps = 0; steps < next.size() && ok; ++steps) {
+                const Point& x = points[at];
+                loop.push_back(Corner{x[u], x[w]});
+                const auto it = std::lower_bound(next.begin(), next.end(), std::make_pair(at, 0u));
+                ok = it != next.end() && it->first == at;
+                if (ok) at = it->second;
+                ok = ok && (at != start) == (steps + 1 < next.size());
+            }
+            if (!ok) continue;
+            if (flip) std::reverse(loop.begin(), loop.end());
+            // Collinear corners dropped (one pass, then the wrap-around);
+            // every other turn must be left.
+            std::vector<Corner> kept;
+            for (const Corner& c : loop) {
+                while (kept.size() >= 2 && orient2d(kept[kept.size() - 2], kept.back(), c) == 0) kept.pop_back();
+                kept.push_back(c);
+            }
+            size_t head = 0;
+            for (bool dropped = true; dropped && kept.size() - head >= 3;) {
+                dropped = false;
+                if (orient2d(kept[kept.size() - 2], kept.back(), kept[head]) == 0) {
+                    kept.pop_back();
+                    dropped = true;
+                } else if (orient2d(kept.back(), kept[head], kept[head + 1]) == 0) {
+                    ++head;
+                    dropped = true;
+                }
+            }
+            loop.assign(kept.begin() + std::ptrdiff_t(head), kept.end());
+            if (loop.size() < 3) continue;
+            i128 area = 0;
+            size_t turns = 0;  // sign changes of the sides' u steps: two when the loop winds once
+            int last = 0;
+            for (size_t i = 0; i < loop.size() && ok; ++i) {
+                const Corner& a = loop[i];
+                const Corner& b = loop[(i + 1) % loop.size()];
+                ok = orient2d(a, b, loop[(i + 2) % loop.size()]) > 0;
+                area += orient2d(loop[0], a, b);
+                const int du = (b.u > a.u) - (b.u < a.u);
+                if (du != 0) {
+                    turns += last != 0 && du != last;
+                    last = du;
+                }
+            }
+            // The first side's sign against the last's closes the count.
+            for (size_t i = 0; i < loop.size() && ok; ++i) {
+                const int du = (loop[(i + 1) % loop.size()].u > loop[i].u) - (loop[(i + 1) % loop.size()].u < loop[i].u);
+                if (du != 0) {
+                    turns += du != last;
+                    break;
+                }
+            }
+            if (!ok || turns != 2) continue;
+            i128 covered = 0;
+            for (size_t i = begin; i < c1 && ok; ++i) {
+                const ExactTriangle& tri = triangles[keys[group_begin + order[i]].k];
+                Corner c[3];
+                for (size_t v = 0; v < 3; ++v) c[v] = Corner{tri.v[v][u], tri.v[v][w]};
+                const i128 a = flip ? -orient2d(c[0], c[1], c[2]) : orient2d(c[0], c[1], c[2]);
+                ok = a > 0;
+                covered += a;
+            }
+            if (!ok || covered != area) continue;
+            // Only faces wider than two voxels: a chord in a smaller one is
+            // short and cheap to trace, while every fan whose origin lies
+            // in a face tests each of its targets against it.
+            int64_t lo_u = loop[0].u, hi_u = lo_u, lo_w = loop[0].w, hi_w = lo_w;
+            for (const Corner& c : loop) {
+                lo_u = std::min(lo_u, c.u);
+                hi_u = std::max(hi_u, c.u);
+                lo_w = std::min(lo_w, c.w);
+                hi_w = std::max(hi_w, c.w);
+            }
+            if (double(std::max(hi_u - lo_u, hi_w - lo_w)) < min_region_voxels * voxel_steps) continue;
+            if (regions.size() >= no_region - 1 || region_corners.size() + loop.size() >= (uint64_t(1) << 32)) return;
+            FaceRegion region;
+            region.plane = keys[group_begin + order[begin]].k;
+            region.first = uint32_t(region_corners.size());
+            region.count = uint32_t(loop.size());
+            region.medium = keys[group_begin].medium;
+            region.u = u;
+            region.w = w;
+            for (size_t i = begin; i < c1; ++i) triangle_region[keys[group_begin + order[i]].k] = uint32_t(regions.size());
+            regions.push_back(region);
+            region_corners.insert(region_corners.end(), loop.begin(), loop.end());
+        }
+    }
+}
+
+// Whether the lattice point Q projects over the region's polygon (closed).
+bool ChordTracer::Impl::over_region(const FaceRegion& region, const int64_t Q[3]) const {
+    const Corner q{Q[region.u], Q[region.w]};
+    const Corner* c = region_corners.data() + region.first;
+    for (uint32_t i = 0; i < region.count; ++i)
+        if (orient2d(c[i], c[i + 1 == region.count ? 0 : i + 1], q) < 0) return false;
+    return true;
 }
 
 // The wide node of binary inner node `binary`: its children, and while there
@@ -906,8 +1220,10 @@ void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count
 // every chord from P meets their planes at t = 0. A point query: a node's
 // float box holds its vertices' lattice points rounded to float, rounding
 // being monotonic.
-void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<RingTriangle>& ring) const {
+void ChordTracer::Impl::origin_ring(const int64_t P[3], FanScratch& s) const {
+    std::vector<RingTriangle>& ring = s.ring;
     ring.clear();
+    s.faces.clear();
     if (nodes.empty()) return;
     const float p[3] = {float(P[0]), float(P[1]), float(P[2])};
     const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
@@ -926,6 +1242,17 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], std::vector<RingTriangle
         }
         for (uint32_t k = node.first; k < node.first + node.count; ++k) {
             const ExactTriangle& tri = triangles[k];
+            // A flat face P lies in and over (any triangle of it near P
+            // finds it: the boxes' widening exceeds the tolerance).
+            const uint32_t region = use_regions ? triangle_region[k] : no_region;
+            if (region != no_region &&
+                std::none_of(s.faces.begin(), s.faces.end(), [&](const OriginFace& f) { return f.region == region; })) {
+                const TrianglePlane& plane = planes[regions[region].plane];
+                const double dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
+                if (std::fabs(dp) <= surface_steps * plane.n_length && over_region(regions[region], P))
+                    s.faces.push_back(
+                        OriginFace{{plane.nf[0], plane.nf[1], plane.nf[2]}, dp, surface_steps * plane.n_length, region});
+            }
             const size_t v = vertex_index(tri, P);
             if (v == 3) continue;
             RingTriangle& r = ring.emplace_back();
@@ -975,6 +1302,24 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, float s
     for (const LineCrossing& c : ray.crossings) s.start_winding[c.medium] -= c.delta;
 }
 
+// Whether the chord from the fan's origin along d lies in a flat face of
+// each output's medium (any medium's when merged), all the way: its end in
+// the face's plane, within the tolerance and as add_if_in_plane() decides
+// it, and over the face. Then it is inside along all of its length.
+bool ChordTracer::Impl::full_in_face(const FanScratch& s, const int64_t d[3], bool merged) const {
+    uint64_t media_in = 0;  // the first 64 media, one bit each
+    for (const OriginFace& face : s.faces) {
+        const double dq = face.dp + face.nf[0] * double(d[0]) + face.nf[1] * double(d[1]) + face.nf[2] * double(d[2]);
+        if (!(std::fabs(dq) <= face.tolerance)) continue;
+        const FaceRegion& region = regions[face.region];
+        const int64_t Q[3] = {s.origin[0] + d[0], s.origin[1] + d[1], s.origin[2] + d[2]};
+        if (!over_region(region, Q)) continue;
+        if (merged) return true;
+        if (region.medium < 64) media_in |= uint64_t(1) << region.medium;
+    }
+    return media <= 64 && media_in == (media == 64 ? ~uint64_t(0) : (uint64_t(1) << media) - 1);
+}
+
 void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
                             const float* clearances, float origin_clearance, FanScratch& s) const {
     const size_t outputs = merged ? 1 : media;
@@ -982,21 +1327,31 @@ void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t coun
     if (triangles.empty() || count == 0) return;
     const auto Po = lattice.snap(origin);
     const int64_t P[3] = {Po[0], Po[1], Po[2]};
-    origin_ring(P, s.ring);
+    for (size_t a = 0; a < 3; ++a) s.origin[a] = P[a];
+    origin_ring(P, s);
     start_winding(P, s, origin_clearance);
-    for (size_t first = 0; first < count; first += packet) {
-        const size_t n = std::min(packet, count - first);
-        for (size_t r = 0; r < n; ++r) {
-            const auto Q = lattice.snap(targets[first + r]);
-            s.rays[r].aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[first + r] : 0.0f,
-                          origin_clearance);
+    s.ray_target.resize(packet);
+    // Packets of the chords that need a traversal: not those of no length,
+    // nor those that lie in a flat face all the way (their whole length).
+    for (size_t next = 0; next < count;) {
+        size_t n = 0;
+        for (; next < count && n < packet; ++next) {
+            const auto Q = lattice.snap(targets[next]);
+            Ray& ray = s.rays[n];
+            ray.aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[next] : 0.0f, origin_clearance);
+            if (ray.d[0] == 0 && ray.d[1] == 0 && ray.d[2] == 0) continue;
+            if (!s.faces.empty() && full_in_face(s, ray.d, merged)) {
+                // What sweep() gives a chord inside from t = 0 to 1.
+                std::fill_n(out + next * outputs, outputs, length(sub(targets[next], origin)));
+                continue;
+            }
+            s.ray_target[n++] = uint32_t(next);
         }
+        if (n == 0) break;
         traverse(P, s, n);
         for (size_t r = 0; r < n; ++r) {
-            Ray& ray = s.rays[r];
-            if (ray.d[0] == 0 && ray.d[1] == 0 && ray.d[2] == 0) continue;
-            const size_t target = first + r;
-            sweep(ray, merged, length(sub(targets[target], origin)), out + target * outputs, s);
+            const size_t target = s.ray_target[r];
+            sweep(s.rays[r], merged, length(sub(targets[target], origin)), out + target * outputs, s);
         }
     }
 }
@@ -1076,10 +1431,14 @@ ChordTracer::ChordTracer(const std::vector<const Solid*>& solids, const Grid& gr
     // that compares the two and for timing them.
     impl_->use_avx2 = __builtin_cpu_supports("avx2") && std::getenv("LUCENT_NO_AVX2") == nullptr;
 #endif
+    // LUCENT_NO_FACE_REGIONS set traces the chords in flat faces too, for
+    // the test that compares the two ways and for timing them.
+    impl_->use_regions = std::getenv("LUCENT_NO_FACE_REGIONS") == nullptr;
 }
 ChordTracer::~ChordTracer() = default;
 size_t ChordTracer::media() const { return impl_->media; }
 double ChordTracer::surface_tolerance() const { return surface_steps / impl_->lattice.scale; }
+size_t ChordTracer::flat_faces() const { return impl_->use_regions ? impl_->regions.size() : 0; }
 double chord_surface_tolerance(const Grid& grid) { return surface_steps / Lattice(grid).scale; }
 
 void ChordTracer::thickness(const Vec3& p, const Vec3& q, bool merged, double* out) const {

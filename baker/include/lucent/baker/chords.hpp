@@ -113,6 +113,13 @@ public:
     std::vector<float> end_clearances(const Vec3* points, size_t count) const;
     // The distance within which a chord counts as lying in a face's plane.
     double surface_tolerance() const;
+    // The flat faces fan() answers its chords in without a traversal: the
+    // convex polygons, wider than two voxels, of coplanar triangles of one
+    // medium sharing edges (a box's side tiled in squares). A chord whose
+    // endpoints both lie in such a face (within surface_tolerance()) lies
+    // in it all the way, inside for its whole length, so its thickness is
+    // its length; what a traversal would find for it, without one.
+    size_t flat_faces() const;
 
 private:
     struct Impl;

@@ -310,11 +310,11 @@ TEST_CASE("chords lying in a flat face take their whole length without a travers
         for (const Cell& c : r.cells.cells) points.push_back(c.point);
         const size_t m = points.size();
         std::vector<double> fan(m), fan_traced(m);
-        size_t in_face = 0, differ = 0, fan_differ = 0;
+        size_t in_face = 0, answered = 0, answered_traced = 0, differ = 0, fan_differ = 0;
         double worst = 0.0;
         for (size_t j = 0; j < m; j += 7) {
-            faces.fan(points[j], points.data(), m, false, fan.data());
-            traced.fan(points[j], points.data(), m, false, fan_traced.data());
+            answered += faces.fan(points[j], points.data(), m, false, fan.data());
+            answered_traced += traced.fan(points[j], points.data(), m, false, fan_traced.data());
             for (size_t i = 0; i < m; ++i) {
                 const Vec3& a = points[j];
                 const Vec3& b = points[i];
@@ -329,10 +329,67 @@ TEST_CASE("chords lying in a flat face take their whole length without a travers
                 }
             }
         }
-        CAPTURE(worst);
+        CAPTURE(worst, answered);
         CHECK(in_face > 1000);
+        CHECK(answered > 1000);  // the faces answered them, not the traversal
+        CHECK(answered_traced == 0);
         CHECK(differ == 0);
         CHECK(fan_differ == 0);
+        // Endpoints a few lattice steps off the top face's plane (inside and
+        // outside the tolerance of four) and a step or two past its edge, in
+        // its plane (in the side's then, not the top's): the same again.
+        const double step = faces.surface_tolerance() / 4.0;
+        std::vector<Vec3> near;
+        std::vector<std::array<double, 2>> spots;
+        for (double x : {0.5, 3.3, 7.1, 9.9})
+            for (double y : {0.5, 5.2, 9.7}) spots.push_back({x, y});
+        for (double k : {-2.0, -1.0, 0.0, 1.0, 2.0})
+            for (double y : {2.5, 6.5}) spots.push_back({10.0 + k * step, y});
+        for (const auto& xy : spots)
+            for (double k : {-5.0, -4.0, -3.0, -1.0, 0.0, 1.0, 2.0, 4.0, 5.0}) near.push_back({xy[0], xy[1], 10.0 + k * step});
+        const size_t n = near.size();
+        std::vector<double> a(n), b(n);
+        size_t near_answered = 0, near_differ = 0;
+        for (size_t j = 0; j < n; ++j) {
+            near_answered += faces.fan(near[j], near.data(), n, false, a.data());
+            traced.fan(near[j], near.data(), n, false, b.data());
+            for (size_t i = 0; i < n; ++i) near_differ += std::fabs(a[i] - b[i]) > 1e-12 * length(sub(near[i], near[j]));
+        }
+        CAPTURE(near_answered);
+        CHECK(near_answered > 1000);
+        CHECK(near_differ == 0);
+    }
+    // Two media stacked (A below, B above, sharing the plane z = 2, its
+    // sides coplanar in pairs): the tables of exact_chords (end clearances,
+    // all threads), per medium and merged, with the faces and traced.
+    {
+        std::vector<std::array<int, 3>> below, above;
+        for (int x = 0; x < 4; ++x)
+            for (int y = 0; y < 4; ++y)
+                for (int z = 0; z < 2; ++z) {
+                    below.push_back({x, y, z});
+                    above.push_back({x, y, z + 2});
+                }
+        Primitive pa, pb;
+        add_unit_cubes(pa, below);
+        add_unit_cubes(pb, above);
+        const CellsResult r = cells_of(scene_of_media({pa, pb}), 10);
+        REQUIRE(r.solids.size() == 2);
+        for (bool merged : {false, true}) {
+            ChordsJob job;
+            job.merge_media = merged;
+            const ChordTable faces = exact_chords(r.solid_ptrs, r.cells, job);
+            ::setenv("LUCENT_NO_FACE_REGIONS", "1", 1);
+            const ChordTable traced = exact_chords(r.solid_ptrs, r.cells, job);
+            ::unsetenv("LUCENT_NO_FACE_REGIONS");
+            REQUIRE(faces.thickness.size() == traced.thickness.size());
+            size_t differ = 0;
+            for (size_t c = 0; c < faces.thickness.size(); ++c)
+                for (size_t k = 0; k < faces.thickness[c].size(); ++k)
+                    differ += std::fabs(faces.thickness[c][k] - traced.thickness[c][k]) > 1e-6 * diagonal(r);
+            CAPTURE(merged);
+            CHECK(differ == 0);
+        }
     }
     // An L-shaped block (its top and bottom faces not convex: no flat face)
     // and, beside it across a gap of one, a box whose top is in the same

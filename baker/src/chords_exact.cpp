@@ -37,6 +37,12 @@ constexpr double lattice_half = double(1 << 29);
 // Four lattice steps: a point computed on a face, then snapped, lies within
 // two steps of the snapped face's plane.
 constexpr double surface_steps = 4.0;
+// The in-plane test of a flat face (FaceRegion), made on one of its
+// triangles' planes, a thousandth of a step inside the tolerance: every
+// triangle of the face computes a point's distance to their common plane
+// within 1e-5 steps of the others (the products' rounding at 2^-53 of
+// |n| 2^30), so each of them would find the point in the plane too.
+constexpr double face_steps = surface_steps - 1e-3;
 
 struct Lattice {
     Vec3 centre{};
@@ -447,13 +453,14 @@ struct Corner {
 struct OriginFace {
     double nf[3];      // the plane's n, rounded (TrianglePlane's)
     double dp;
-    double tolerance;  // surface_steps |n|
+    double tolerance;  // face_steps |n|
     uint32_t region;
 };
 
 struct FanScratch {
-    std::vector<OriginFace> faces;  // Impl::origin_ring()'s
-    std::vector<uint32_t> ray_target;  // the target of each ray of a packet
+    std::vector<OriginFace> faces;     // Impl::origin_ring()'s
+    std::vector<uint32_t> seen_faces;  // the regions origin_ring() has tested
+    std::vector<size_t> ray_target;    // the target of each ray of a packet
     int64_t origin[3];                 // the fan's, in the lattice
     std::vector<StackEntry> stack;
     std::vector<uint32_t> ray_stack;  // a single ray's traversal of a subtree
@@ -480,7 +487,8 @@ struct ChordTracer::Impl {
     std::vector<uint32_t> triangle_region;  // triangles[k]'s region, or no_region
     static constexpr uint32_t no_region = ~0u;
     static constexpr double min_region_voxels = 2.0;  // build_regions()
-    bool use_regions = true;  // LUCENT_NO_FACE_REGIONS unset
+    static constexpr size_t max_region_corners = 32;
+    bool use_regions = true;  // LUCENT_NO_FACE_REGIONS unset: regions built and used
     uint32_t max_depth = 0;  // the traversal stack needs at most 3 max_depth + 1 entries
 
     void build(const std::vector<const Solid*>& solids, const Grid& grid);
@@ -500,8 +508,8 @@ struct ChordTracer::Impl {
     bool full_in_face(const FanScratch& s, const int64_t d[3], bool merged) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
     void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
-    void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
-             float origin_clearance, FanScratch& s) const;
+    size_t fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
+               float origin_clearance, FanScratch& s) const;
     double clearance(const int64_t Q[3]) const;
     void sweep(Ray& ray, bool merged, double chord_length, double* result, FanScratch& s) const;
 };
@@ -602,7 +610,7 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
             f.plane_near[lane] = float(error + 1.01 * surface_steps * tri.n_length);
         }
     }
-    build_regions(grid.voxel_size * lattice.scale);
+    if (use_regions) build_regions(grid.voxel_size * lattice.scale);
 }
 
 namespace {
@@ -620,8 +628,10 @@ i128 orient2d(const Corner& a, const Corner& b, const Corner& c) {
 // offset), then by shared edges; a group becomes a region when every edge
 // in it is shared by two of its triangles in opposite directions or is on
 // its boundary, the boundary is one loop, and the loop (collinear corners
-// dropped) turns left at every corner and winds once, and the triangles'
-// areas sum to the polygon's: then the triangles cover the polygon once.
+// dropped) turns left at every corner and winds once: then the loop is the
+// whole boundary of the triangles, all oriented alike, so they cover each
+// point of the polygon once and nothing outside it. The triangles' areas
+// summing to the polygon's follows; it is checked too, as a backstop.
 // Deterministic: every step sorts.
 void ChordTracer::Impl::build_regions(double voxel_steps) {
     triangle_region.assign(triangles.size(), no_region);
@@ -848,6 +858,9 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
                 hi_w = std::max(hi_w, c.w);
             }
             if (double(std::max(hi_u - lo_u, hi_w - lo_w)) < min_region_voxels * voxel_steps) continue;
+            // A point is tested against every side (over_region()): a
+            // finely faceted disc is left to the traversal.
+            if (loop.size() > max_region_corners) continue;
             if (regions.size() >= no_region - 1 || region_corners.size() + loop.size() >= (uint64_t(1) << 32)) return;
             FaceRegion region;
             region.plane = keys[group_begin + order[begin]].k;
@@ -1224,6 +1237,7 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], FanScratch& s) const {
     std::vector<RingTriangle>& ring = s.ring;
     ring.clear();
     s.faces.clear();
+    s.seen_faces.clear();
     if (nodes.empty()) return;
     const float p[3] = {float(P[0]), float(P[1]), float(P[2])};
     const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
@@ -1244,14 +1258,14 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], FanScratch& s) const {
             const ExactTriangle& tri = triangles[k];
             // A flat face P lies in and over (any triangle of it near P
             // finds it: the boxes' widening exceeds the tolerance).
-            const uint32_t region = use_regions ? triangle_region[k] : no_region;
-            if (region != no_region &&
-                std::none_of(s.faces.begin(), s.faces.end(), [&](const OriginFace& f) { return f.region == region; })) {
+            const uint32_t region = use_regions ? triangle_region[k] : no_region;  // built when use_regions
+            if (region != no_region && std::find(s.seen_faces.begin(), s.seen_faces.end(), region) == s.seen_faces.end()) {
+                s.seen_faces.push_back(region);
                 const TrianglePlane& plane = planes[regions[region].plane];
                 const double dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
-                if (std::fabs(dp) <= surface_steps * plane.n_length && over_region(regions[region], P))
+                if (std::fabs(dp) <= face_steps * plane.n_length && over_region(regions[region], P))
                     s.faces.push_back(
-                        OriginFace{{plane.nf[0], plane.nf[1], plane.nf[2]}, dp, surface_steps * plane.n_length, region});
+                        OriginFace{{plane.nf[0], plane.nf[1], plane.nf[2]}, dp, face_steps * plane.n_length, region});
             }
             const size_t v = vertex_index(tri, P);
             if (v == 3) continue;
@@ -1320,11 +1334,12 @@ bool ChordTracer::Impl::full_in_face(const FanScratch& s, const int64_t d[3], bo
     return media <= 64 && media_in == (media == 64 ? ~uint64_t(0) : (uint64_t(1) << media) - 1);
 }
 
-void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
-                            const float* clearances, float origin_clearance, FanScratch& s) const {
+size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
+                              const float* clearances, float origin_clearance, FanScratch& s) const {
     const size_t outputs = merged ? 1 : media;
     std::fill(out, out + count * outputs, 0.0);
-    if (triangles.empty() || count == 0) return;
+    if (triangles.empty() || count == 0) return 0;
+    size_t in_faces = 0;
     const auto Po = lattice.snap(origin);
     const int64_t P[3] = {Po[0], Po[1], Po[2]};
     for (size_t a = 0; a < 3; ++a) s.origin[a] = P[a];
@@ -1343,9 +1358,10 @@ void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t coun
             if (!s.faces.empty() && full_in_face(s, ray.d, merged)) {
                 // What sweep() gives a chord inside from t = 0 to 1.
                 std::fill_n(out + next * outputs, outputs, length(sub(targets[next], origin)));
+                ++in_faces;
                 continue;
             }
-            s.ray_target[n++] = uint32_t(next);
+            s.ray_target[n++] = next;
         }
         if (n == 0) break;
         traverse(P, s, n);
@@ -1354,6 +1370,7 @@ void ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t coun
             sweep(s.rays[r], merged, length(sub(targets[target], origin)), out + target * outputs, s);
         }
     }
+    return in_faces;
 }
 
 // The thickness of one chord from its crossings (any order) and its pieces
@@ -1425,30 +1442,30 @@ void ChordTracer::Impl::sweep(Ray& ray, bool merged, double chord_length, double
 
 
 ChordTracer::ChordTracer(const std::vector<const Solid*>& solids, const Grid& grid) : impl_(new Impl) {
+    // LUCENT_NO_FACE_REGIONS set traces the chords in flat faces too, for
+    // the test that compares the two ways and for timing them.
+    impl_->use_regions = std::getenv("LUCENT_NO_FACE_REGIONS") == nullptr;
     impl_->build(solids, grid);
 #if LUCENT_CHORDS_AVX2
     // LUCENT_NO_AVX2 set (to anything) keeps the baseline build, for the test
     // that compares the two and for timing them.
     impl_->use_avx2 = __builtin_cpu_supports("avx2") && std::getenv("LUCENT_NO_AVX2") == nullptr;
 #endif
-    // LUCENT_NO_FACE_REGIONS set traces the chords in flat faces too, for
-    // the test that compares the two ways and for timing them.
-    impl_->use_regions = std::getenv("LUCENT_NO_FACE_REGIONS") == nullptr;
 }
 ChordTracer::~ChordTracer() = default;
 size_t ChordTracer::media() const { return impl_->media; }
 double ChordTracer::surface_tolerance() const { return surface_steps / impl_->lattice.scale; }
-size_t ChordTracer::flat_faces() const { return impl_->use_regions ? impl_->regions.size() : 0; }
+size_t ChordTracer::flat_faces() const { return impl_->regions.size(); }
 double chord_surface_tolerance(const Grid& grid) { return surface_steps / Lattice(grid).scale; }
 
 void ChordTracer::thickness(const Vec3& p, const Vec3& q, bool merged, double* out) const {
     fan(p, &q, 1, merged, out);
 }
 
-void ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
-                      const float* clearances, float origin_clearance) const {
+size_t ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
+                        const float* clearances, float origin_clearance) const {
     thread_local FanScratch scratch;
-    impl_->fan(origin, targets, count, merged, out, clearances, origin_clearance, scratch);
+    return impl_->fan(origin, targets, count, merged, out, clearances, origin_clearance, scratch);
 }
 
 // Squared distance from the lattice point q to the triangle: the plane's,

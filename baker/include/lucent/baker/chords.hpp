@@ -104,8 +104,10 @@ public:
     // not 0, the origin's: the same result to the bit, sooner (the
     // triangles at each chord's end are ruled out early, and its box tests
     // start past the origin's clearance).
-    void fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
-             const float* clearances = nullptr, float origin_clearance = 0.0f) const;
+    // Returns how many of the chords lay in a flat face (flat_faces()) and
+    // were answered without a traversal.
+    size_t fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
+               const float* clearances = nullptr, float origin_clearance = 0.0f) const;
     // For each point, a lower bound of half its distance to the nearest
     // triangle that does not have it as a vertex (half the distance less a
     // lattice step; 0 for a point on a face; in the tracer's own units):
@@ -114,11 +116,15 @@ public:
     // The distance within which a chord counts as lying in a face's plane.
     double surface_tolerance() const;
     // The flat faces fan() answers its chords in without a traversal: the
-    // convex polygons, wider than two voxels, of coplanar triangles of one
-    // medium sharing edges (a box's side tiled in squares). A chord whose
-    // endpoints both lie in such a face (within surface_tolerance()) lies
-    // in it all the way, inside for its whole length, so its thickness is
-    // its length; what a traversal would find for it, without one.
+    // convex polygons, wider than two voxels and of at most 32 corners, of
+    // coplanar triangles of one medium sharing edges (a box's side tiled in
+    // squares). A chord whose endpoints both lie in such a face (over it,
+    // and within surface_tolerance() of its plane less a thousandth of a
+    // step, so that each of its triangles' own tests agree) lies in it all
+    // the way, inside for its whole length, so its thickness is its
+    // length: what a traversal finds for it, without one, up to the
+    // rounding of the traversal's union of its pieces (1e-15 of the chord).
+    // 0 when LUCENT_NO_FACE_REGIONS is set (for tests and timing).
     size_t flat_faces() const;
 
 private:

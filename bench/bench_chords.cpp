@@ -9,7 +9,7 @@
 //              of the obvious fast loop.
 // The chords are whole columns of the table (every 16th column: all chords
 // (i, j), i < j, from cell j), so each engine gets the fans a bake has. The
-// reference runs on the first 3000 of them (it is slow).
+// reference runs on every k-th of them, about 3000 (it is slow).
 // Then the bake of each sample end to end (cells, exact chords on all
 // threads, LUT encode) with its peak RSS, and the goal: the bottle at 56 in
 // under 3 s.
@@ -197,17 +197,28 @@ static int run_bench(int argc, char** argv) {
                 t_embree.push_back(seconds_since(t0));
             }
         }
-        // The reference: 3000 chords of the first columns.
+        // The reference (it is slow) on about 3000 of the same chords, every
+        // k-th in the columns' order, so spread over the whole table as the
+        // chords above are (the first 3000 are the shortest columns' chords,
+        // among the first cells); median of the runs.
         const lucent::ReferenceChordTracer reference(r.solid_ptrs, tracer.surface_tolerance());
+        const uint64_t every = std::max<uint64_t>(1, chords / 3000);
         size_t ref_chords = 0;
-        auto t0 = Clock::now();
+        std::vector<double> t_refs;
         std::vector<double> one(media);
-        for (uint32_t j : columns) {
-            for (uint32_t i = 0; i < j && ref_chords < 3000; ++i, ++ref_chords)
-                reference.thickness(points[j], points[i], false, one.data());
-            if (ref_chords >= 3000) break;
+        for (int run = 0; run < runs; ++run) {
+            ref_chords = 0;
+            uint64_t at = 0;
+            auto t0 = Clock::now();
+            for (uint32_t j : columns) {
+                // The chords (i, j) of this column with (at + i) % every == 0.
+                for (uint64_t i = (every - at % every) % every; i < j; i += every, ++ref_chords)
+                    reference.thickness(points[j], points[i], false, one.data());
+                at += j;
+            }
+            t_refs.push_back(seconds_since(t0));
         }
-        const double t_ref = seconds_since(t0);
+        const double t_ref = median(t_refs);
         const double fast = double(chords) / median(t_fast), emb = double(chords) / median(t_embree),
                      cg = double(ref_chords) / t_ref;
         std::printf("%-12s %4u %6u %9llu | %9.3g %9.3g %9.3g | %7.2f %7.1f   (end clearances of the %u cells: %.1f ms)\n",

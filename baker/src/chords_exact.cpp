@@ -662,6 +662,19 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
         if (a.offset != b.offset) return a.offset < b.offset;
         return a.k < b.k;
     });
+    // The longest side of the box around triangles triangle_at(0, count).
+    const auto widest = [&](size_t count, auto triangle_at) {
+        int32_t lo[3], hi[3];
+        for (size_t a = 0; a < 3; ++a) lo[a] = hi[a] = triangles[triangle_at(0)].v[0][a];
+        for (size_t i = 0; i < count; ++i)
+            for (size_t v = 0; v < 3; ++v)
+                for (size_t a = 0; a < 3; ++a) {
+                    lo[a] = std::min(lo[a], triangles[triangle_at(i)].v[v][a]);
+                    hi[a] = std::max(hi[a], triangles[triangle_at(i)].v[v][a]);
+                }
+        return std::max({double(hi[0]) - lo[0], double(hi[1]) - lo[1], double(hi[2]) - lo[2]});
+    };
+    const double min_width = min_region_voxels * voxel_steps;
     using Point = std::array<int32_t, 3>;
     std::vector<Point> points;
     struct Edge {
@@ -680,17 +693,7 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
         g0 = g1;
         // No face in a group narrower than the least width (most are single
         // triangles of a curved surface): its box bounds every polygon's.
-        int32_t lo[3], hi[3];
-        for (size_t a = 0; a < 3; ++a) lo[a] = hi[a] = triangles[keys[group_begin].k].v[0][a];
-        for (size_t i = group_begin; i < g1; ++i)
-            for (size_t v = 0; v < 3; ++v)
-                for (size_t a = 0; a < 3; ++a) {
-                    lo[a] = std::min(lo[a], triangles[keys[i].k].v[v][a]);
-                    hi[a] = std::max(hi[a], triangles[keys[i].k].v[v][a]);
-                }
-        double widest = 0.0;
-        for (size_t a = 0; a < 3; ++a) widest = std::max(widest, double(hi[a]) - lo[a]);
-        if (widest < min_region_voxels * voxel_steps) continue;
+        if (widest(group, [&](size_t i) { return keys[group_begin + i].k; }) < min_width) continue;
         // The group's corners numbered, its edges listed.
         points.clear();
         for (size_t i = group_begin; i < g1; ++i)
@@ -771,6 +774,9 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
             const size_t begin = c0;
             c0 = c1;
             if (bad[comp]) continue;
+            // Nor in a narrower piece (a voxel-style mesh's small squares in
+            // one wide plane): no loop to build.
+            if (widest(c1 - begin, [&](size_t i) { return keys[group_begin + order[begin + i]].k; }) < min_width) continue;
             const auto by_comp = [](const Side& a, uint32_t c) { return a.comp < c; };
             const auto first_side = std::lower_bound(sides.begin(), sides.end(), comp, by_comp);
             const auto last_side = std::lower_bound(first_side, sides.end(), comp + 1, by_comp);
@@ -857,7 +863,7 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
                 lo_w = std::min(lo_w, c.w);
                 hi_w = std::max(hi_w, c.w);
             }
-            if (double(std::max(hi_u - lo_u, hi_w - lo_w)) < min_region_voxels * voxel_steps) continue;
+            if (double(std::max(hi_u - lo_u, hi_w - lo_w)) < min_width) continue;
             // A point is tested against every side (over_region()): a
             // finely faceted disc is left to the traversal.
             if (loop.size() > max_region_corners) continue;

@@ -269,13 +269,32 @@ struct Ray {
     }
 };
 
+// The axis a face's projection drops: its normal's largest (the first of
+// equals), which add_face_overlap() and the flat faces (build_regions())
+// share.
+size_t dropped_axis(const int64_t n[3]) {
+    size_t k = 0;
+    for (size_t a = 1; a < 3; ++a)
+        if (std::llabs(n[a]) > std::llabs(n[k])) k = a;
+    return k;
+}
+
+// A point's n . x - n . a against a triangle's plane in double, as every
+// in-plane test computes it (the traversal's, the ring's, the flat faces').
+inline double plane_dp(const TrianglePlane& plane, const double x[3]) {
+    return plane.nf[0] * x[0] + plane.nf[1] * x[1] + plane.nf[2] * x[2] - plane.offset;
+}
+
+// The chord's end's, from its start's dp and d (nf: the plane's n rounded).
+inline double plane_dq(const double nf[3], double dp, const int64_t d[3]) {
+    return dp + nf[0] * double(d[0]) + nf[1] * double(d[1]) + nf[2] * double(d[2]);
+}
+
 // The part of the line p + t d, t in [0, 1], over the triangle, when the line
 // lies in its plane: clipped against the three edges in the projection that
 // drops the normal's largest axis. Appended to ray.on_face when not empty.
 void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_t d[3], Ray& s) {
-    size_t k = 0;
-    for (size_t a = 1; a < 3; ++a)
-        if (std::llabs(tri.n[a]) > std::llabs(tri.n[k])) k = a;
+    const size_t k = dropped_axis(tri.n);
     const size_t u = (k + 1) % 3, w = (k + 2) % 3;
     const double f = tri.n[k] > 0 ? 1.0 : -1.0;
     double t0 = 0.0, t1 = 1.0;
@@ -301,9 +320,7 @@ void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_
 // tolerance: dp is the origin's n . P - n . a in double (TrianglePlane),
 // dq the end's.
 void add_if_in_plane(const ExactTriangle& tri, const TrianglePlane& plane, double dp, const int64_t P[3], Ray& ray) {
-    const int64_t* d = ray.d;
-    const double dq = dp + plane.nf[0] * double(d[0]) + plane.nf[1] * double(d[1]) + plane.nf[2] * double(d[2]);
-    if (std::fabs(dq) <= surface_steps * plane.n_length) add_face_overlap(tri, P, d, ray);
+    if (std::fabs(plane_dq(plane.nf, dp, ray.d)) <= surface_steps * plane.n_length) add_face_overlap(tri, P, ray.d, ray);
 }
 
 
@@ -460,8 +477,7 @@ struct OriginFace {
 struct FanScratch {
     std::vector<OriginFace> faces;     // Impl::origin_ring()'s
     std::vector<uint32_t> seen_faces;  // the regions origin_ring() has tested
-    std::vector<size_t> ray_target;    // the target of each ray of a packet
-    int64_t origin[3];                 // the fan's, in the lattice
+    size_t ray_target[packet];         // the target of each ray of a packet
     std::vector<StackEntry> stack;
     std::vector<uint32_t> ray_stack;  // a single ray's traversal of a subtree
     Ray rays[packet];
@@ -505,7 +521,7 @@ struct ChordTracer::Impl {
     void build_regions(double voxel_steps);
     bool over_region(const FaceRegion& region, const int64_t Q[3]) const;
     void origin_ring(const int64_t P[3], FanScratch& s) const;
-    bool full_in_face(const FanScratch& s, const int64_t d[3], bool merged) const;
+    bool full_in_face(const FanScratch& s, const int64_t P[3], const int64_t d[3], bool merged) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
     void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
     size_t fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
@@ -739,9 +755,7 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
             if (bad[t]) bad[root(t)] = 1;
         // Each component: its boundary (the edges used once), as a loop.
         const ExactTriangle& first_tri = triangles[keys[group_begin].k];
-        size_t k = 0;
-        for (size_t a = 1; a < 3; ++a)
-            if (std::llabs(first_tri.n[a]) > std::llabs(first_tri.n[k])) k = a;
+        const size_t k = dropped_axis(first_tri.n);
         const uint8_t u = uint8_t((k + 1) % 3), w = uint8_t((k + 2) % 3);
         const bool flip = first_tri.n[k] < 0;  // the projection mirrors the triangles
         std::vector<uint32_t> order(group);
@@ -1268,7 +1282,7 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], FanScratch& s) const {
             if (region != no_region && std::find(s.seen_faces.begin(), s.seen_faces.end(), region) == s.seen_faces.end()) {
                 s.seen_faces.push_back(region);
                 const TrianglePlane& plane = planes[regions[region].plane];
-                const double dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
+                const double dp = plane_dp(plane, Pf);
                 if (std::fabs(dp) <= face_steps * plane.n_length && over_region(regions[region], P))
                     s.faces.push_back(
                         OriginFace{{plane.nf[0], plane.nf[1], plane.nf[2]}, dp, face_steps * plane.n_length, region});
@@ -1284,7 +1298,7 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], FanScratch& s) const {
             // The origin is a vertex, so dp is 0 up to the rounding of
             // n . (vertex - v0): the same expression as the traversal's.
             const TrianglePlane& plane = planes[k];
-            r.dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
+            r.dp = plane_dp(plane, Pf);
         }
     }
 }
@@ -1326,13 +1340,12 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, float s
 // each output's medium (any medium's when merged), all the way: its end in
 // the face's plane, within the tolerance and as add_if_in_plane() decides
 // it, and over the face. Then it is inside along all of its length.
-bool ChordTracer::Impl::full_in_face(const FanScratch& s, const int64_t d[3], bool merged) const {
+bool ChordTracer::Impl::full_in_face(const FanScratch& s, const int64_t P[3], const int64_t d[3], bool merged) const {
     uint64_t media_in = 0;  // the first 64 media, one bit each
     for (const OriginFace& face : s.faces) {
-        const double dq = face.dp + face.nf[0] * double(d[0]) + face.nf[1] * double(d[1]) + face.nf[2] * double(d[2]);
-        if (!(std::fabs(dq) <= face.tolerance)) continue;
+        if (!(std::fabs(plane_dq(face.nf, face.dp, d)) <= face.tolerance)) continue;
         const FaceRegion& region = regions[face.region];
-        const int64_t Q[3] = {s.origin[0] + d[0], s.origin[1] + d[1], s.origin[2] + d[2]};
+        const int64_t Q[3] = {P[0] + d[0], P[1] + d[1], P[2] + d[2]};
         if (!over_region(region, Q)) continue;
         if (merged) return true;
         if (region.medium < 64) media_in |= uint64_t(1) << region.medium;
@@ -1348,10 +1361,8 @@ size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t co
     size_t in_faces = 0;
     const auto Po = lattice.snap(origin);
     const int64_t P[3] = {Po[0], Po[1], Po[2]};
-    for (size_t a = 0; a < 3; ++a) s.origin[a] = P[a];
     origin_ring(P, s);
     start_winding(P, s, origin_clearance);
-    s.ray_target.resize(packet);
     // Packets of the chords that need a traversal: not those of no length,
     // nor those that lie in a flat face all the way (their whole length).
     for (size_t next = 0; next < count;) {
@@ -1361,7 +1372,7 @@ size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t co
             Ray& ray = s.rays[n];
             ray.aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[next] : 0.0f, origin_clearance);
             if (ray.d[0] == 0 && ray.d[1] == 0 && ray.d[2] == 0) continue;
-            if (!s.faces.empty() && full_in_face(s, ray.d, merged)) {
+            if (!s.faces.empty() && full_in_face(s, P, ray.d, merged)) {
                 // What sweep() gives a chord inside from t = 0 to 1.
                 std::fill_n(out + next * outputs, outputs, length(sub(targets[next], origin)));
                 ++in_faces;

@@ -91,7 +91,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             const uint32_t k = uint32_t(__builtin_ctz(kk));
             const ExactTriangle& tri = triangles[first + k];
             const TrianglePlane& plane = planes[first + k];
-            const double dp = plane.nf[0] * Pf[0] + plane.nf[1] * Pf[1] + plane.nf[2] * Pf[2] - plane.offset;
+            const double dp = plane_dp(plane, Pf);
             const bool start_on_plane = std::fabs(dp) <= tolerance * plane.n_length;
             const float toward = dp < 0.0 ? 1.0f : -1.0f;
             for (size_t a = 0; a < 3; ++a) visit.toward_n[a][k] = toward * f.n[a][k];

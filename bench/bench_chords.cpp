@@ -12,7 +12,8 @@
 // reference runs on every k-th of them, about 3000 (it is slow).
 // Then the bake of each sample end to end (cells, exact chords on all
 // threads, LUT encode) with its peak RSS, and the goal: the bottle at 56 in
-// under 3 s.
+// under 3 s. Last, the voxel engine (--thickness voxel) on each whole table
+// against a plain per-voxel DDA on the same chords, both on all threads.
 //
 // Usage: bench_chords [samples-dir] [runs]
 #include "lucent/baker/chords.hpp"
@@ -25,6 +26,8 @@
 #include "bench_util.hpp"
 
 #include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -140,6 +143,38 @@ struct EmbreeScene {
     }
 };
 
+// The voxel engine's baseline: the obvious 3D DDA (Amanatides & Woo), one
+// voxel at a time, adding each inside voxel's piece of the chord.
+void plain_dda(const lucent::Grid& grid, const std::vector<uint8_t>& bits, const Vec3& p, const Vec3& q, size_t media,
+               double* sums) {
+    const double total = lucent::length(lucent::sub(q, p));
+    if (!(total > 0.0)) return;
+    double start[3], dir[3], t_max[3], t_delta[3];
+    int64_t cell[3], step[3];
+    for (int a = 0; a < 3; ++a) {
+        start[a] = (p[a] - grid.origin[a]) / grid.voxel_size;
+        dir[a] = (q[a] - grid.origin[a]) / grid.voxel_size - start[a];
+        cell[a] = std::clamp<int64_t>(int64_t(std::floor(start[a])), 0, int64_t(grid.dims[a]) - 1);
+        step[a] = dir[a] > 0.0 ? 1 : dir[a] < 0.0 ? -1 : 0;
+        t_delta[a] = step[a] != 0 ? 1.0 / std::fabs(dir[a]) : INFINITY;
+        t_max[a] = step[a] > 0 ? (double(cell[a] + 1) - start[a]) / dir[a]
+                   : step[a] < 0 ? (double(cell[a]) - start[a]) / dir[a]
+                                 : INFINITY;
+    }
+    double t = 0.0;
+    while (t < 1.0) {
+        const int a = (t_max[0] <= t_max[1]) ? (t_max[0] <= t_max[2] ? 0 : 2) : (t_max[1] <= t_max[2] ? 1 : 2);
+        const double t_next = std::min(t_max[a], 1.0);
+        const uint8_t b = bits[grid.index(uint32_t(cell[0]), uint32_t(cell[1]), uint32_t(cell[2]))];
+        for (size_t m = 0; m < media; ++m)
+            if (b & (1u << m)) sums[m] += (t_next - t) * total;
+        t = t_next;
+        cell[a] += step[a];
+        if (cell[a] < 0 || cell[a] >= int64_t(grid.dims[a])) break;
+        t_max[a] += t_delta[a];
+    }
+}
+
 struct Scene {
     const char* name;
     uint32_t resolution;
@@ -154,7 +189,7 @@ static int run_bench(int argc, char** argv) {
     std::printf("bench_chords: one thread unless stated; median of %d runs; chords = every 16th column of the table\n", runs);
     std::printf("%-12s %4s %6s %9s | %9s %9s %9s | %7s %7s\n", "scene", "N", "M", "chords", "lucent/s", "embree/s",
                 "cgal/s", "x embree", "x cgal");
-    std::vector<std::string> bake_lines;
+    std::vector<std::string> bake_lines, voxel_lines;
     for (const Scene& sc : scenes) {
         const lucent::Scene scene = lucent::load_scene(dir + "/" + sc.name + ".glb");
         lucent::CellsJob job;
@@ -258,10 +293,59 @@ static int run_bench(int argc, char** argv) {
         bake_lines.back() += line;
         if (std::string(sc.name) == "bottle")
             bake_lines.back() += median(t_bake) < 3.0 ? "  [goal < 3 s: met]" : "  [goal < 3 s: NOT met]";
+
+    }
+    for (const Scene& sc : scenes) {
+        const lucent::Scene scene = lucent::load_scene(dir + "/" + sc.name + ".glb");
+        lucent::CellsJob job;
+        job.resolution = sc.resolution;
+        const lucent::CellsResult r = lucent::run_to_cells(scene, job);
+        const uint32_t m = uint32_t(r.cells.cells.size());
+        std::vector<Vec3> points(m);
+        for (uint32_t i = 0; i < m; ++i) points[i] = r.cells.cells[i].point;
+        // The voxel engine (--thickness voxel) against the plain DDA on the
+        // same table, both on all threads, alternating; after every bake,
+        // whose peak RSS the two tables held here would hide.
+        std::vector<uint8_t> bits(r.voxels.grid.voxel_count(), 0);
+        for (size_t s = 0; s < r.voxels.media; ++s)
+            for (size_t v = 0; v < bits.size(); ++v)
+                if (r.voxels.inside[s][v]) bits[v] |= uint8_t(1u << s);
+        std::vector<double> t_voxel, t_plain;
+        float largest_difference = 0.0f;
+        for (int run = 0; run < runs; ++run) {
+            auto v0 = Clock::now();
+            const lucent::ChordTable voxel = lucent::voxel_chords(r.voxels, r.cells, lucent::ChordsJob{});
+            t_voxel.push_back(seconds_since(v0));
+            std::vector<std::vector<float>> plain(r.voxels.media, std::vector<float>(lucent::packed_count(m)));
+            v0 = Clock::now();
+            tbb::parallel_for(tbb::blocked_range<uint32_t>(0, m, 1), [&](const tbb::blocked_range<uint32_t>& range) {
+                for (uint32_t j = range.begin(); j != range.end(); ++j)
+                    for (uint32_t i = 0; i < j; ++i) {
+                        double sums[8] = {};
+                        plain_dda(r.voxels.grid, bits, points[i], points[j], r.voxels.media, sums);
+                        for (size_t c = 0; c < r.voxels.media; ++c)
+                            plain[c][lucent::packed_index(i, j)] = float(sums[c]);
+                    }
+            });
+            t_plain.push_back(seconds_since(v0));
+            if (run == 0)
+                for (size_t c = 0; c < r.voxels.media; ++c)
+                    for (uint64_t k = 0; k < lucent::packed_count(m); ++k)
+                        largest_difference = std::max(largest_difference, std::fabs(plain[c][k] - voxel.thickness[c][k]));
+        }
+        char voxel_line[256];
+        std::snprintf(voxel_line, sizeof voxel_line,
+                      "%-12s N=%u: voxel chords %.2f s, plain DDA %.2f s: x plain DDA %.2f (largest difference %.2g)",
+                      sc.name, sc.resolution, median(t_voxel), median(t_plain), median(t_plain) / median(t_voxel),
+                      double(largest_difference));
+        voxel_lines.push_back(voxel_line);
     }
     std::printf("\nbakes end to end (%u threads):\n", unsigned(tbb::this_task_arena::max_concurrency()));
     for (const std::string& l : bake_lines) std::printf("  %s\n", l.c_str());
     std::printf("goals: x embree >= 1.5, x cgal >= 40\n");
+    std::printf("\nvoxel engine, whole tables (%u threads; median of %d runs):\n",
+                unsigned(tbb::this_task_arena::max_concurrency()), runs);
+    for (const std::string& l : voxel_lines) std::printf("  %s\n", l.c_str());
     return 0;
 }
 

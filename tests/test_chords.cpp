@@ -807,6 +807,57 @@ TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[c
     CHECK(wide.thickness == baseline.thickness);
 }
 
+TEST_CASE("voxel chords: the vector walk and the scalar walk and each chord alone give the same table to the bit",
+          "[chords]") {
+    // The bottle (two media, surface points) and the cube-cavity with centre
+    // endpoints: chords between voxel centres run along voxel faces and
+    // through edges and corners, where the walk's tie rule (x, then y, then
+    // z) decides which voxel comes first. On a CPU without AVX2 the first
+    // comparison is scalar against scalar.
+    struct Case {
+        const char* sample;
+        uint32_t n;
+        Endpoints endpoints;
+        bool merged;
+    };
+    for (const Case& c : {Case{"bottle", 20, Endpoints::surface, false}, Case{"bottle", 20, Endpoints::surface, true},
+                          Case{"cube-cavity", 12, Endpoints::centre, false}}) {
+        CAPTURE(c.sample, c.n, c.merged);
+        const CellsResult r = cells_of(make_sample(c.sample), c.n);
+        ChordsJob job;
+        job.endpoints = c.endpoints;
+        job.merge_media = c.merged;
+        ::unsetenv("LUCENT_NO_AVX2");
+        const ChordTable wide = voxel_chords(r.voxels, r.cells, job);
+        ::setenv("LUCENT_NO_AVX2", "1", 1);
+        const ChordTable scalar = voxel_chords(r.voxels, r.cells, job);
+        ::unsetenv("LUCENT_NO_AVX2");
+        CHECK(wide.thickness == scalar.thickness);
+
+        std::vector<uint8_t> bits(r.voxels.grid.voxel_count(), 0);
+        for (size_t s = 0; s < r.voxels.media; ++s)
+            for (size_t v = 0; v < bits.size(); ++v)
+                if (r.voxels.inside[s][v]) bits[v] |= uint8_t(c.merged ? 1u : 1u << s);
+        const auto& cells = r.cells.cells;
+        size_t differ = 0, nonzero = 0, along_faces = 0;
+        for (uint32_t j = 0; j < cells.size(); ++j)
+            for (uint32_t i = 0; i < j; ++i) {
+                const Vec3& p = cells[i].endpoint(c.endpoints);
+                const Vec3& q = cells[j].endpoint(c.endpoints);
+                along_faces += p[0] == q[0] || p[1] == q[1] || p[2] == q[2];
+                for (size_t m = 0; m < wide.thickness.size(); ++m) {
+                    const float alone = float(voxel_segment_length(r.voxels.grid, bits, uint8_t(1u << m), p, q));
+                    const float table = wide.thickness[m][packed_index(i, j)];
+                    differ += alone != table;
+                    nonzero += table > 0.0f;
+                }
+            }
+        CHECK(differ == 0);
+        CHECK(nonzero > cells.size() * cells.size() / 8);
+        if (c.endpoints == Endpoints::centre) CHECK(along_faces > cells.size() * 10);
+    }
+}
+
 TEST_CASE("two media: liquid filling the bottom of a hollow box, on its inner walls, each exact", "[chords][media][extremes]") {
     // A: the walls of a hollow box (outer [-1,1]^3, cavity [-0.75,0.75]^3).
     // B: a box filling the cavity's lower half, its faces coincident with

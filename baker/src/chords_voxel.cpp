@@ -1,3 +1,14 @@
+// The voxel engine (`--thickness voxel`, the paper's method): each chord is
+// walked through the grid by a 3D DDA (Amanatides & Woo) and the length of
+// the pieces in voxels whose centre is inside a medium is summed.
+//
+// The walk sums whole runs: consecutive voxels with the same medium bits
+// add one piece, (t_end - t_start) * length, when the run ends. A bake walks
+// a column's chords four at a time in AVX2 lanes where the CPU has it; the
+// lanes compute what the scalar walk computes, operation for operation, so
+// both give the same bits (tests compare them; LUCENT_NO_AVX2=1 forces the
+// scalar walk). A DDA step depends on the step before (which face comes
+// next), a chain of about 20 cycles; four chords in one vector step together.
 #include "lucent/baker/chords.hpp"
 
 #include "chords_table.hpp"
@@ -8,66 +19,320 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+
+// x86-64 with GCC: an AVX2 build of the column walk, chosen at run time, as
+// in chords_exact.cpp. Other compilers and targets build the scalar walk only.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define LUCENT_VOXEL_AVX2 1
+#include <immintrin.h>
+#else
+#define LUCENT_VOXEL_AVX2 0
+#endif
 
 namespace lucent {
 namespace {
 
-// Walks [p, q] through the grid and calls add(bits, length) for every piece
-// inside one voxel, bits being that voxel's byte.
-template <class Add>
-void walk(const Grid& grid, const std::vector<uint8_t>& voxel_bits, const Vec3& p, const Vec3& q, Add&& add) {
-    const double total = length(sub(q, p));
-    if (!(total > 0.0)) return;
-    double start[3], dir[3];
-    int64_t cell[3], step[3];
+// What a walk needs of the grid: the medium bits per voxel (bit m: the centre
+// is inside medium m; grid.voxel_count() bytes) and the strides of the
+// linear index.
+struct VoxelBits {
+    const Grid* grid = nullptr;
+    const uint8_t* bits = nullptr;
+    int64_t strides[3] = {1, 1, 1};
+    int64_t last[3] = {0, 0, 0};  // dims - 1
+};
+
+VoxelBits make_voxel_bits(const Grid& grid, const std::vector<uint8_t>& voxel_bits) {
+    VoxelBits v;
+    v.grid = &grid;
+    v.bits = voxel_bits.data();
+    v.strides[1] = int64_t(grid.dims[0]);
+    v.strides[2] = int64_t(grid.dims[0]) * grid.dims[1];
+    for (size_t a = 0; a < 3; ++a) v.last[a] = int64_t(grid.dims[a]) - 1;
+    return v;
+}
+
+// A point in voxel units and the voxel it starts in (clamped into the grid).
+struct GridPoint {
+    double at[3];
+    int64_t cell[3];
+};
+
+GridPoint grid_point(const VoxelBits& v, const Vec3& p) {
+    GridPoint g;
+    for (size_t a = 0; a < 3; ++a) {
+        g.at[a] = (p[a] - v.grid->origin[a]) / v.grid->voxel_size;
+        g.cell[a] = std::clamp<int64_t>(int64_t(std::floor(g.at[a])), 0, v.last[a]);
+    }
+    return g;
+}
+
+// The DDA's state for the chord from p to q. t runs from 0 at p to 1 at q;
+// t_max[a] is where the walk next crosses a face across axis a, left[a] how
+// many such faces remain inside the grid.
+struct Walk {
     double t_max[3], t_delta[3];
-    for (int a = 0; a < 3; ++a) {
-        start[a] = (p[a] - grid.origin[a]) / grid.voxel_size;
-        dir[a] = (q[a] - grid.origin[a]) / grid.voxel_size - start[a];
-        const int64_t hi = int64_t(grid.dims[a]) - 1;
-        cell[a] = std::clamp<int64_t>(int64_t(std::floor(start[a])), 0, hi);
-        if (dir[a] > 0.0) {
-            step[a] = 1;
-            t_delta[a] = 1.0 / dir[a];
-            t_max[a] = (double(cell[a] + 1) - start[a]) / dir[a];
-        } else if (dir[a] < 0.0) {
-            step[a] = -1;
-            t_delta[a] = -1.0 / dir[a];
-            t_max[a] = (double(cell[a]) - start[a]) / dir[a];
+    int64_t stride[3], left[3];
+    int64_t index;
+    double length;  // |q - p|, mesh units
+};
+
+// False when the chord has no length (nothing to walk).
+bool start_walk(const VoxelBits& v, const GridPoint& p, const GridPoint& q, double length, Walk& w) {
+    w.length = length;
+    if (!(length > 0.0)) return false;
+    w.index = 0;
+    for (size_t a = 0; a < 3; ++a) {
+        const double dir = q.at[a] - p.at[a];
+        const int64_t cell = p.cell[a];
+        w.index += cell * v.strides[a];
+        if (dir > 0.0) {
+            w.stride[a] = v.strides[a];
+            w.left[a] = v.last[a] - cell;
+            w.t_delta[a] = 1.0 / dir;
+            w.t_max[a] = (double(cell + 1) - p.at[a]) / dir;
+        } else if (dir < 0.0) {
+            w.stride[a] = -v.strides[a];
+            w.left[a] = cell;
+            w.t_delta[a] = 1.0 / -dir;
+            w.t_max[a] = (double(cell) - p.at[a]) / dir;
         } else {
-            step[a] = 0;
-            t_delta[a] = INFINITY;
-            t_max[a] = INFINITY;
+            w.stride[a] = 0;
+            w.left[a] = 0;
+            w.t_delta[a] = INFINITY;
+            w.t_max[a] = INFINITY;
         }
     }
-    double t = 0.0;
-    // Every step crosses one voxel face; a chord crosses at most the sum of
-    // the dims of faces (plus one per axis for the start), which bounds the
-    // loop even if rounding keeps t_max from reaching 1.
-    const int64_t max_steps = int64_t(grid.dims[0]) + grid.dims[1] + grid.dims[2] + 3;
-    for (int64_t s = 0; s < max_steps && t < 1.0; ++s) {
-        const int a = (t_max[0] <= t_max[1]) ? (t_max[0] <= t_max[2] ? 0 : 2) : (t_max[1] <= t_max[2] ? 1 : 2);
-        const double t_next = std::min(t_max[a], 1.0);
-        if (t_next > t) {
-            const uint8_t bits = voxel_bits[grid.index(uint32_t(cell[0]), uint32_t(cell[1]), uint32_t(cell[2]))];
-            if (bits) add(bits, (t_next - t) * total);
-            t = t_next;
+    return true;
+}
+
+// Adds the run [from, to) of voxels with medium bits `run` to sums (one per
+// medium, `media` of them).
+inline void add_run(uint8_t run, double from, double to, double length, size_t media, double* sums) {
+    if (run == 0) return;
+    const double piece = (to - from) * length;
+    for (size_t m = 0; m < media; ++m)
+        if (run & (1u << m)) sums[m] += piece;
+}
+
+// The scalar walk: sums[m] += the chord's length in voxels of medium m. The
+// next face is the nearest, x before y before z on a tie; the walk ends at
+// t = 1, or where it would leave the grid (only by rounding: the chords of a
+// table end in the grid).
+void walk_runs(const VoxelBits& v, Walk& w, size_t media, double* sums) {
+    const uint8_t* bits = v.bits;
+    uint8_t run = bits[w.index];
+    double run_start = 0.0;
+    for (;;) {
+        const size_t a = (w.t_max[0] <= w.t_max[1]) ? (w.t_max[0] <= w.t_max[2] ? 0 : 2) : (w.t_max[1] <= w.t_max[2] ? 1 : 2);
+        const double t = w.t_max[a];
+        if (!(t < 1.0)) break;
+        if (w.left[a] == 0) {
+            add_run(run, run_start, t, w.length, media, sums);
+            return;
         }
-        if (t >= 1.0) break;
-        cell[a] += step[a];
-        if (cell[a] < 0 || cell[a] >= int64_t(grid.dims[a])) break;  // left the grid (only by rounding)
-        t_max[a] += t_delta[a];
+        --w.left[a];
+        w.index += w.stride[a];
+        w.t_max[a] = t + w.t_delta[a];
+        const uint8_t next = bits[w.index];
+        if (next != run) {
+            add_run(run, run_start, t, w.length, media, sums);
+            run = next;
+            run_start = t;
+        }
+    }
+    add_run(run, run_start, 1.0, w.length, media, sums);
+}
+
+// A table's chords need each cell's point in voxel units once, and the
+// chord's length the way length(sub(q, p)) computes it.
+struct ColumnInput {
+    const VoxelBits* voxels;
+    const std::vector<GridPoint>* points;
+    const std::vector<Vec3>* mesh_points;
+    size_t media;
+};
+
+void column_scalar(const ColumnInput& in, uint32_t j, double* sums_out) {
+    const GridPoint& q = (*in.points)[j];
+    for (uint32_t i = 0; i < j; ++i) {
+        double* sums = sums_out + size_t(i) * in.media;
+        std::fill(sums, sums + in.media, 0.0);
+        Walk w;
+        if (start_walk(*in.voxels, (*in.points)[i], q, length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w))
+            walk_runs(*in.voxels, w, in.media, sums);
     }
 }
+
+#if LUCENT_VOXEL_AVX2
+#pragma GCC push_options
+#pragma GCC target("avx2")
+
+// The bits of each lane's voxel. Four loads, not a gather: no slower here
+// (docs/chords.md), and they read no byte past the lane's voxel.
+inline __m256i lane_bits(const uint8_t* bits, __m256i idx) {
+    alignas(32) int64_t at[4];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(at), idx);
+    return _mm256_set_epi64x(bits[at[3]], bits[at[2]], bits[at[1]], bits[at[0]]);
+}
+
+inline __m256i load_i(const int64_t* p) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(p)); }
+
+// Four chords of a column walked in the lanes of AVX2 vectors. Every lane
+// runs walk_runs()'s operations: the same comparisons, the same additions
+// (a lane that does not close a run adds +0, which changes no sum: sums are
+// never -0), the same products, so the sums are walk_runs()'s to the bit.
+
+struct LaneGroup {
+    __m256d tx, ty, tz, dx, dy, dz, chord_length, run_start;
+    __m256i sx, sy, sz, lx, ly, lz, idx, active, run;
+    __m256d sums[8];
+    uint32_t chord[4];
+    size_t lanes = 0;  // how many of the four hold a chord
+
+    // Chords order[first, first + 4) of column j (those below j); lanes
+    // without a chord, or whose chord has no length, start finished.
+    void start(const ColumnInput& in, uint32_t j, const std::vector<uint32_t>& order, uint32_t first) {
+        const VoxelBits& v = *in.voxels;
+        alignas(32) double t_max[3][4], t_delta[3][4], len[4];
+        alignas(32) int64_t stride[3][4], left[3][4], index[4], live[4];
+        lanes = 0;
+        for (size_t k = 0; k < 4; ++k) {
+            Walk w;
+            const bool has_chord = first + k < j;
+            const uint32_t i = has_chord ? order[first + k] : 0;
+            if (has_chord) chord[lanes++] = i;
+            const bool walks = has_chord && start_walk(v, (*in.points)[i], (*in.points)[j],
+                                                       length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w);
+            if (!walks) w = Walk{{0.5, 0.5, 0.5}, {0.0, 0.0, 0.0}, {0, 0, 0}, {1, 1, 1}, 0, 0.0};
+            for (size_t a = 0; a < 3; ++a) {
+                t_max[a][k] = w.t_max[a];
+                t_delta[a][k] = w.t_delta[a];
+                stride[a][k] = w.stride[a];
+                left[a][k] = w.left[a];
+            }
+            index[k] = w.index;
+            len[k] = w.length;
+            live[k] = walks ? -1 : 0;
+        }
+        tx = _mm256_load_pd(t_max[0]);
+        ty = _mm256_load_pd(t_max[1]);
+        tz = _mm256_load_pd(t_max[2]);
+        dx = _mm256_load_pd(t_delta[0]);
+        dy = _mm256_load_pd(t_delta[1]);
+        dz = _mm256_load_pd(t_delta[2]);
+        sx = load_i(stride[0]);
+        sy = load_i(stride[1]);
+        sz = load_i(stride[2]);
+        lx = load_i(left[0]);
+        ly = load_i(left[1]);
+        lz = load_i(left[2]);
+        idx = load_i(index);
+        active = load_i(live);
+        chord_length = _mm256_load_pd(len);
+        run = lane_bits(v.bits, idx);
+        run_start = _mm256_setzero_pd();
+        for (size_t m = 0; m < in.media; ++m) sums[m] = _mm256_setzero_pd();
+    }
+
+    bool live() const { return !_mm256_testz_si256(active, active); }
+
+    // One step of every live lane: the next face, or the end.
+    void step(const uint8_t* bits, size_t media) {
+        const __m256d one = _mm256_set1_pd(1.0);
+        const __m256i zero = _mm256_setzero_si256();
+        const __m256d x_le_y = _mm256_cmp_pd(tx, ty, _CMP_LE_OQ), x_le_z = _mm256_cmp_pd(tx, tz, _CMP_LE_OQ);
+        const __m256d y_le_z = _mm256_cmp_pd(ty, tz, _CMP_LE_OQ);
+        const __m256d on_x = _mm256_and_pd(x_le_y, x_le_z), on_y = _mm256_andnot_pd(x_le_y, y_le_z);
+        const __m256d on_z = _mm256_andnot_pd(_mm256_or_pd(on_x, on_y), _mm256_castsi256_pd(_mm256_set1_epi64x(-1)));
+        const __m256d t = _mm256_blendv_pd(_mm256_blendv_pd(tz, ty, on_y), tx, on_x);
+        const __m256i ix = _mm256_castpd_si256(on_x), iy = _mm256_castpd_si256(on_y), iz = _mm256_castpd_si256(on_z);
+        const __m256i left_here =
+            _mm256_or_si256(_mm256_or_si256(_mm256_and_si256(ix, lx), _mm256_and_si256(iy, ly)), _mm256_and_si256(iz, lz));
+        const __m256d live_d = _mm256_castsi256_pd(active);
+        // Lanes that end now: at t = 1 (t not below 1), or at the grid's
+        // side (no face left on that axis).
+        const __m256d at_end = _mm256_and_pd(live_d, _mm256_cmp_pd(t, one, _CMP_NLT_UQ));
+        const __m256d at_side =
+            _mm256_andnot_pd(at_end, _mm256_and_pd(live_d, _mm256_castsi256_pd(_mm256_cmpeq_epi64(left_here, zero))));
+        const __m256d ending = _mm256_or_pd(at_end, at_side);
+        active = _mm256_andnot_si256(_mm256_castpd_si256(ending), active);
+        // The others step across the face.
+        const __m256i mx = _mm256_and_si256(ix, active), my = _mm256_and_si256(iy, active), mz = _mm256_and_si256(iz, active);
+        lx = _mm256_add_epi64(lx, mx);  // a set mask is -1
+        ly = _mm256_add_epi64(ly, my);
+        lz = _mm256_add_epi64(lz, mz);
+        idx = _mm256_add_epi64(idx, _mm256_or_si256(_mm256_or_si256(_mm256_and_si256(mx, sx), _mm256_and_si256(my, sy)),
+                                                    _mm256_and_si256(mz, sz)));
+        tx = _mm256_blendv_pd(tx, _mm256_add_pd(t, dx), _mm256_castsi256_pd(mx));
+        ty = _mm256_blendv_pd(ty, _mm256_add_pd(t, dy), _mm256_castsi256_pd(my));
+        tz = _mm256_blendv_pd(tz, _mm256_add_pd(t, dz), _mm256_castsi256_pd(mz));
+        const __m256i next = lane_bits(bits, idx);
+        const __m256d changed = _mm256_castsi256_pd(_mm256_andnot_si256(_mm256_cmpeq_epi64(next, run), active));
+        // One piece a lane at most: the run that ends here (at t = 1 for a
+        // lane at the chord's end, else at t).
+        const __m256d piece = _mm256_mul_pd(_mm256_sub_pd(_mm256_blendv_pd(t, one, at_end), run_start), chord_length);
+        const __m256d closing = _mm256_or_pd(ending, changed);
+        for (size_t m = 0; m < media; ++m) {
+            const __m256i bit = _mm256_set1_epi64x(int64_t(1) << m);
+            const __m256d has = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(run, bit), bit));
+            sums[m] = _mm256_add_pd(sums[m], _mm256_and_pd(_mm256_and_pd(closing, has), piece));
+        }
+        run_start = _mm256_blendv_pd(run_start, t, changed);
+        run = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(run), _mm256_castsi256_pd(next), changed));
+    }
+
+    void finish(size_t media, double* sums_out) const {
+        alignas(32) double lane_sums[8][4];
+        for (size_t m = 0; m < media; ++m) _mm256_store_pd(lane_sums[m], sums[m]);
+        for (size_t k = 0; k < lanes; ++k)
+            for (size_t m = 0; m < media; ++m) sums_out[size_t(chord[k]) * media + m] = lane_sums[m][k];
+    }
+};
+
+// The column's chords in the order of their number of steps (the sum over
+// the axes of the cells' distance), so that the lanes of a vector finish
+// together.
+void column_avx2(const ColumnInput& in, uint32_t j, double* sums_out, std::vector<uint32_t>& order) {
+    const VoxelBits& v = *in.voxels;
+    const GridPoint& q = (*in.points)[j];
+    // Counting sort by steps (stable: deterministic).
+    const int64_t most = v.last[0] + v.last[1] + v.last[2];
+    std::vector<uint32_t> count(size_t(most) + 2, 0);
+    auto steps_of = [&](uint32_t i) {
+        const GridPoint& p = (*in.points)[i];
+        return std::llabs(p.cell[0] - q.cell[0]) + std::llabs(p.cell[1] - q.cell[1]) + std::llabs(p.cell[2] - q.cell[2]);
+    };
+    for (uint32_t i = 0; i < j; ++i) ++count[size_t(steps_of(i)) + 1];
+    for (size_t s = 1; s < count.size(); ++s) count[s] += count[s - 1];
+    order.resize(j);
+    for (uint32_t i = 0; i < j; ++i) order[count[size_t(steps_of(i))]++] = i;
+
+    LaneGroup group;
+    for (uint32_t first = 0; first < j; first += 4) {
+        group.start(in, j, order, first);
+        while (group.live()) group.step(v.bits, in.media);
+        group.finish(in.media, sums_out);
+    }
+}
+
+#pragma GCC pop_options
+#endif
 
 }  // namespace
 
 double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_bits, uint8_t mask, const Vec3& p,
                             const Vec3& q) {
+    if (voxel_bits.size() != grid.voxel_count())
+        throw Error(Status::usage, "voxel_segment_length: one byte per voxel of the grid expected");
+    const VoxelBits v = make_voxel_bits(grid, voxel_bits);
+    double sums[8] = {};
+    Walk w;
+    if (start_walk(v, grid_point(v, p), grid_point(v, q), length(sub(q, p)), w)) walk_runs(v, w, 8, sums);
     double sum = 0.0;
-    walk(grid, voxel_bits, p, q, [&](uint8_t bits, double len) {
-        if (bits & mask) sum += len;
-    });
+    for (size_t m = 0; m < 8; ++m)
+        if (mask & (1u << m)) sum += sums[m];
     return sum;
 }
 
@@ -76,26 +341,36 @@ ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const Chord
     const uint32_t m = uint32_t(cells.cells.size());
     const size_t channels = job.merge_media ? 1 : vox.media;
     ChordTable table = chords_detail::new_table(m, channels, max_bytes);
+    // Merged, a voxel is inside or not, so that glass next to liquid is one
+    // run, as one medium would be.
     std::vector<uint8_t> bits(vox.grid.voxel_count(), 0);
     for (size_t s = 0; s < vox.media; ++s)
         for (size_t v = 0; v < bits.size(); ++v)
-            if (vox.inside[s][v]) bits[v] |= uint8_t(1u << s);
+            if (vox.inside[s][v]) bits[v] |= uint8_t(job.merge_media ? 1u : 1u << s);
+    const VoxelBits voxels = make_voxel_bits(vox.grid, bits);
+    std::vector<GridPoint> points(m);
+    std::vector<Vec3> mesh_points(m);
+    for (uint32_t i = 0; i < m; ++i) {
+        mesh_points[i] = cells.cells[i].endpoint(job.endpoints);
+        points[i] = grid_point(voxels, mesh_points[i]);
+    }
+    const ColumnInput in{&voxels, &points, &mesh_points, channels};
+#if LUCENT_VOXEL_AVX2
+    const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("LUCENT_NO_AVX2") == nullptr;
+#endif
     chords_detail::for_each_column(m, job, [&](uint32_t j) {
-        double sums[8];
-        const Vec3& q = cells.cells[j].endpoint(job.endpoints);
+        thread_local std::vector<double> sums;
+        thread_local std::vector<uint32_t> order;
+        sums.resize(size_t(j) * channels);
+#if LUCENT_VOXEL_AVX2
+        if (avx2) column_avx2(in, j, sums.data(), order);
+        else column_scalar(in, j, sums.data());
+#else
+        column_scalar(in, j, sums.data());
+#endif
         const uint64_t base = packed_count(j);
-        for (uint32_t i = 0; i < j; ++i) {
-            std::fill(sums, sums + 8, 0.0);
-            walk(vox.grid, bits, cells.cells[i].endpoint(job.endpoints), q, [&](uint8_t b, double len) {
-                if (job.merge_media) {
-                    sums[0] += len;
-                } else {
-                    for (size_t s = 0; s < channels; ++s)
-                        if (b & (1u << s)) sums[s] += len;
-                }
-            });
-            for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(sums[c]);
-        }
+        for (uint32_t i = 0; i < j; ++i)
+            for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(sums[size_t(i) * channels + c]);
     });
     return table;
 }

@@ -55,8 +55,10 @@ ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const Chord
                         uint64_t max_bytes = uint64_t(8) << 30);
 
 // Length of the segment [p, q] inside the voxels whose bit in `mask` is set
-// in voxel_bits (one byte per voxel, Grid::index order), by a 3D DDA. The
-// building block of voxel_chords, exposed for tests.
+// in voxel_bits (one byte per voxel, Grid::index order), by a 3D DDA: the
+// scalar walk of voxel_chords, whose table holds the same value as a float
+// (bits = the media's inside bits, mask = the medium's). Exposed for tests;
+// throws Error(Status::usage) when voxel_bits is not one byte per voxel.
 double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_bits, uint8_t mask,
                             const Vec3& p, const Vec3& q);
 

@@ -25,6 +25,7 @@
 #include <cstdlib>
 #include <random>
 #include <string>
+#include <utility>
 
 using namespace lucent;
 using lucent::test::add_box;
@@ -39,6 +40,18 @@ CellsResult cells_of(const Scene& scene, uint32_t n) {
     CellsJob job;
     job.resolution = n;
     return run_to_cells(scene, job);
+}
+
+// What bake() returns with the AVX2 paths (where the CPU has them) and with
+// LUCENT_NO_AVX2 set, in that order.
+template <class Bake>
+std::pair<ChordTable, ChordTable> with_and_without_avx2(Bake&& bake) {
+    ::unsetenv("LUCENT_NO_AVX2");
+    ChordTable wide = bake();
+    ::setenv("LUCENT_NO_AVX2", "1", 1);
+    ChordTable baseline = bake();
+    ::unsetenv("LUCENT_NO_AVX2");
+    return {std::move(wide), std::move(baseline)};
 }
 
 
@@ -798,12 +811,7 @@ TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[c
     // On a CPU without AVX2 both tracers take the baseline; the case then
     // only checks that LUCENT_NO_AVX2 changes nothing.
     const CellsResult r = cells_of(make_sample("bottle"), 20);
-    ChordsJob job;
-    ::unsetenv("LUCENT_NO_AVX2");
-    const ChordTable wide = exact_chords(r.solid_ptrs, r.cells, job);
-    ::setenv("LUCENT_NO_AVX2", "1", 1);
-    const ChordTable baseline = exact_chords(r.solid_ptrs, r.cells, job);
-    ::unsetenv("LUCENT_NO_AVX2");
+    const auto [wide, baseline] = with_and_without_avx2([&] { return exact_chords(r.solid_ptrs, r.cells, ChordsJob{}); });
     CHECK(wide.thickness == baseline.thickness);
 }
 
@@ -827,11 +835,7 @@ TEST_CASE("voxel chords: the vector walk and the scalar walk and each chord alon
         ChordsJob job;
         job.endpoints = c.endpoints;
         job.merge_media = c.merged;
-        ::unsetenv("LUCENT_NO_AVX2");
-        const ChordTable wide = voxel_chords(r.voxels, r.cells, job);
-        ::setenv("LUCENT_NO_AVX2", "1", 1);
-        const ChordTable scalar = voxel_chords(r.voxels, r.cells, job);
-        ::unsetenv("LUCENT_NO_AVX2");
+        const auto [wide, scalar] = with_and_without_avx2([&] { return voxel_chords(r.voxels, r.cells, job); });
         CHECK(wide.thickness == scalar.thickness);
 
         std::vector<uint8_t> bits(r.voxels.grid.voxel_count(), 0);

@@ -64,6 +64,10 @@ target_link_libraries(lucent_baker
   PRIVATE TinyGLTF::TinyGLTF draco::draco OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json OpenVDB::openvdb TBB::tbb OpenEXR::OpenEXR
           OpenGL::OpenGL OpenGL::EGL)
 target_compile_options(lucent_baker PRIVATE -Wall -Wextra)
+# The voxel engine's vector and scalar walks give the same bits only if
+# neither fuses a multiply and an add (a -march with FMA would let the
+# compiler fuse the scalar one).
+set_source_files_properties(src/chords_voxel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 add_executable(lucent
   cli/main.cpp

@@ -5,6 +5,7 @@
 #include "shapes.hpp"
 
 #include "lucent/baker/chords.hpp"
+#include "lucent/baker/error.hpp"
 #include "lucent/baker/exr.hpp"
 #include "lucent/baker/lut.hpp"
 #include "lucent/baker/pipeline.hpp"
@@ -23,6 +24,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <random>
 #include <string>
 #include <utility>
@@ -860,6 +862,103 @@ TEST_CASE("voxel chords: the vector walk and the scalar walk and each chord alon
         CHECK(nonzero > cells.size() * cells.size() / 8);
         if (c.endpoints == Endpoints::centre) CHECK(along_faces > cells.size() * 10);
     }
+}
+
+TEST_CASE("voxel walks on random grids of up to eight media: the vector walk's sums equal the scalar walk's in double",
+          "[chords]") {
+    // Random bits (media overlapping), points at voxel centres, on faces,
+    // one ulp off a face, sharing coordinates (chords along an axis or a
+    // face), repeated (no length) and anywhere; every column, both walks.
+    std::mt19937_64 rng(41);
+    size_t columns = 0, vector_columns = 0, walked = 0, along_axis = 0, zero_length = 0;
+    for (int trial = 0; trial < 24; ++trial) {
+        Voxelization vox;
+        vox.grid.origin = {double(int(rng() % 7)) - 3.0, 0.25, -1.0};
+        vox.grid.voxel_size = trial % 3 == 0 ? 1.0 : trial % 3 == 1 ? 0.1 : 0.37;
+        vox.grid.dims = {uint32_t(1 + rng() % 9), uint32_t(1 + rng() % 9), uint32_t(1 + rng() % 9)};
+        vox.media = 1 + trial % 8;
+        vox.inside.assign(vox.media, std::vector<uint8_t>(vox.grid.voxel_count()));
+        for (auto& medium : vox.inside)
+            for (auto& v : medium) v = rng() % 3 == 0;
+        Cells cells;
+        cells.grid = vox.grid;
+        const uint32_t m = 2 + uint32_t(rng() % 40);
+        for (uint32_t k = 0; k < m; ++k) {
+            Cell cell;
+            for (size_t a = 0; a < 3; ++a) {
+                const double unit = double(rng() % (vox.grid.dims[a] * 4 + 1)) / 4.0;  // centres and faces
+                double x = vox.grid.origin[a] + unit * vox.grid.voxel_size;
+                if (rng() % 5 == 0) x = std::nextafter(x, rng() % 2 ? 1e9 : -1e9);
+                if (rng() % 4 == 0)
+                    x = vox.grid.origin[a] + double(rng() % 1000) / 1000.0 * vox.grid.dims[a] * vox.grid.voxel_size;
+                cell.point[a] = x;
+            }
+            if (k > 0 && rng() % 6 == 0) cell.point = cells.cells[rng() % k].point;  // repeated, or one axis shared
+            if (k > 0 && rng() % 6 == 0) cell.point[rng() % 3] = cells.cells[rng() % k].point[rng() % 3];
+            if (k > 0 && rng() % 5 == 0) {  // two coordinates of another: a chord along an axis
+                const Vec3& other = cells.cells[rng() % k].point;
+                const size_t a = rng() % 3;
+                cell.point[a] = other[a];
+                cell.point[(a + 1) % 3] = other[(a + 1) % 3];
+            }
+            cell.centre = cell.point;
+            cells.cells.push_back(cell);
+        }
+        for (uint32_t j = 0; j < m; ++j)
+            for (uint32_t i = 0; i < j; ++i) {
+                const Vec3 d = sub(cells.cells[i].point, cells.cells[j].point);
+                along_axis += (d[0] == 0.0) + (d[1] == 0.0) + (d[2] == 0.0) == 2;
+                zero_length += d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0;
+            }
+        for (bool merged : {false, true}) {
+            ChordsJob job;
+            job.merge_media = merged;
+            for (uint32_t j = 0; j < m; ++j) {
+                std::vector<double> scalar, vector;
+                REQUIRE(voxel_column_sums(vox, cells, job, j, false, scalar));
+                ++columns;
+                walked += j;
+                if (!voxel_column_sums(vox, cells, job, j, true, vector)) continue;
+                ++vector_columns;
+                REQUIRE(vector.size() == scalar.size());
+                CHECK(std::memcmp(vector.data(), scalar.data(), scalar.size() * sizeof(double)) == 0);
+                // Each sum within [0, the chord's length].
+                const size_t channels = merged ? 1 : vox.media;
+                for (uint32_t i = 0; i < j; ++i) {
+                    const double len = length(sub(cells.cells[i].point, cells.cells[j].point));
+                    for (size_t c = 0; c < channels; ++c) {
+                        CHECK(scalar[i * channels + c] >= 0.0);
+                        CHECK(scalar[i * channels + c] <= len * (1 + 1e-12));
+                    }
+                }
+            }
+        }
+    }
+    CAPTURE(columns, vector_columns, walked, along_axis, zero_length);
+    CHECK(walked > 5000);
+    CHECK(along_axis > 50);
+    CHECK(zero_length > 10);
+    // Where the vector walk exists (GCC on x86-64 with AVX2), every column
+    // took it.
+    if (vector_columns != 0) CHECK(vector_columns == columns);
+    else WARN("no vector walk in this build or on this CPU: only the scalar walk was run");
+}
+
+TEST_CASE("voxel_segment_length: a mask of several media counts each voxel once; no negative length from outside the grid",
+          "[chords]") {
+    Grid g;
+    g.origin = {0.0, 0.0, 0.0};
+    g.voxel_size = 1.0;
+    g.dims = {4, 1, 1};
+    const std::vector<uint8_t> bits = {3, 3, 0, 1};  // two media in the first two voxels
+    CHECK(voxel_segment_length(g, bits, 3, {0.0, 0.5, 0.5}, {4.0, 0.5, 0.5}) == Approx(3.0));
+    CHECK(voxel_segment_length(g, bits, 1, {0.0, 0.5, 0.5}, {4.0, 0.5, 0.5}) == Approx(3.0));
+    CHECK(voxel_segment_length(g, bits, 2, {0.0, 0.5, 0.5}, {4.0, 0.5, 0.5}) == Approx(2.0));
+    // Starting below the grid and moving away from it (the clamped voxel's
+    // face is behind the start): nothing, not a negative length.
+    CHECK(voxel_segment_length(g, bits, 3, {0.5, 0.5, -0.5}, {3.5, 0.5, -1.5}) == 0.0);
+    const std::vector<uint8_t> short_bits(3, 1);
+    CHECK_THROWS_AS(voxel_segment_length(g, short_bits, 1, {0.5, 0.5, 0.5}, {3.5, 0.5, 0.5}), Error);
 }
 
 TEST_CASE("two media: liquid filling the bottom of a hollow box, on its inner walls, each exact", "[chords][media][extremes]") {

@@ -107,61 +107,78 @@ bool start_walk(const VoxelBits& v, const GridPoint& p, const GridPoint& q, doub
     return true;
 }
 
-// Adds the run [from, to) of voxels with medium bits `run` to sums (one per
-// medium, `media` of them).
-inline void add_run(uint8_t run, double from, double to, double length, size_t media, double* sums) {
-    if (run == 0) return;
+// How a walk sums its runs: per medium (sums[m] for bit m of the run's bits,
+// m < media), or one sum of every run with any bit (union).
+enum class RunSum { per_medium, union_of_bits };
+
+// Adds the run [from, to) of voxels with bits `run` to sums. A run that does
+// not go forward adds nothing (a start outside the grid, whose clamped cell
+// has a face behind it).
+inline void add_run(uint8_t run, double from, double to, double length, RunSum how, size_t media, double* sums) {
+    if (run == 0 || !(to > from)) return;
     const double piece = (to - from) * length;
+    if (how == RunSum::union_of_bits) {
+        sums[0] += piece;
+        return;
+    }
     for (size_t m = 0; m < media; ++m)
         if (run & (1u << m)) sums[m] += piece;
 }
 
-// The scalar walk: sums[m] += the chord's length in voxels of medium m. The
-// next face is the nearest, x before y before z on a tie; the walk ends at
-// t = 1, or where it would leave the grid (only by rounding: the chords of a
-// table end in the grid).
-void walk_runs(const VoxelBits& v, Walk& w, size_t media, double* sums) {
+// The scalar walk: adds the chord's length in voxels to sums, by the voxels'
+// bits under `mask`. The next face is the nearest, x before y before z on a
+// tie; the walk ends at t = 1, or where it would leave the grid (a table's
+// chords end inside the grid and leave it only by rounding; a segment given
+// to voxel_segment_length() may end outside).
+void walk_runs(const VoxelBits& v, Walk& w, uint8_t mask, RunSum how, size_t media, double* sums) {
     const uint8_t* bits = v.bits;
-    uint8_t run = bits[w.index];
+    uint8_t run = bits[w.index] & mask;
     double run_start = 0.0;
     for (;;) {
         const size_t a = (w.t_max[0] <= w.t_max[1]) ? (w.t_max[0] <= w.t_max[2] ? 0 : 2) : (w.t_max[1] <= w.t_max[2] ? 1 : 2);
         const double t = w.t_max[a];
         if (!(t < 1.0)) break;
         if (w.left[a] == 0) {
-            add_run(run, run_start, t, w.length, media, sums);
+            add_run(run, run_start, t, w.length, how, media, sums);
             return;
         }
         --w.left[a];
         w.index += w.stride[a];
         w.t_max[a] = t + w.t_delta[a];
-        const uint8_t next = bits[w.index];
+        const uint8_t next = bits[w.index] & mask;
         if (next != run) {
-            add_run(run, run_start, t, w.length, media, sums);
+            add_run(run, run_start, t, w.length, how, media, sums);
             run = next;
             run_start = t;
         }
     }
-    add_run(run, run_start, 1.0, w.length, media, sums);
+    add_run(run, run_start, 1.0, w.length, how, media, sums);
 }
 
 // A table's chords need each cell's point in voxel units once, and the
-// chord's length the way length(sub(q, p)) computes it.
+// chord's length the way length(sub(q, p)) computes it. channels: the
+// table's (1 when merged, whose bits are then 1 for inside).
 struct ColumnInput {
     const VoxelBits* voxels;
     const std::vector<GridPoint>* points;
     const std::vector<Vec3>* mesh_points;
-    size_t media;
+    size_t channels;
+};
+
+// What a thread keeps from column to column.
+struct ColumnScratch {
+    std::vector<double> sums;
+    std::vector<uint32_t> order, count;
 };
 
 void column_scalar(const ColumnInput& in, uint32_t j, double* sums_out) {
     const GridPoint& q = (*in.points)[j];
     for (uint32_t i = 0; i < j; ++i) {
-        double* sums = sums_out + size_t(i) * in.media;
-        std::fill(sums, sums + in.media, 0.0);
+        double* sums = sums_out + size_t(i) * in.channels;
+        std::fill(sums, sums + in.channels, 0.0);
         Walk w;
         if (start_walk(*in.voxels, (*in.points)[i], q, length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w))
-            walk_runs(*in.voxels, w, in.media, sums);
+            walk_runs(*in.voxels, w, 0xFF, RunSum::per_medium, in.channels, sums);
     }
 }
 
@@ -182,7 +199,9 @@ inline __m256i load_i(const int64_t* p) { return _mm256_load_si256(reinterpret_c
 // Four chords of a column walked in the lanes of AVX2 vectors. Every lane
 // runs walk_runs()'s operations: the same comparisons, the same additions
 // (a lane that does not close a run adds +0, which changes no sum: sums are
-// never -0), the same products, so the sums are walk_runs()'s to the bit.
+// never -0), the same products, so the sums are walk_runs()'s to the bit. It
+// relies on no fused multiply-add in either (CMake builds this file with
+// -ffp-contract=off).
 
 struct LaneGroup {
     __m256d tx, ty, tz, dx, dy, dz, chord_length, run_start;
@@ -205,6 +224,8 @@ struct LaneGroup {
             if (has_chord) chord[lanes++] = i;
             const bool walks = has_chord && start_walk(v, (*in.points)[i], (*in.points)[j],
                                                        length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w);
+            // A finished lane never steps or adds; its values only keep its
+            // arithmetic finite, and voxel 0 is its (unused) read.
             if (!walks) w = Walk{{0.5, 0.5, 0.5}, {0.0, 0.0, 0.0}, {0, 0, 0}, {1, 1, 1}, 0, 0.0};
             for (size_t a = 0; a < 3; ++a) {
                 t_max[a][k] = w.t_max[a];
@@ -233,7 +254,7 @@ struct LaneGroup {
         chord_length = _mm256_load_pd(len);
         run = lane_bits(v.bits, idx);
         run_start = _mm256_setzero_pd();
-        for (size_t m = 0; m < in.media; ++m) sums[m] = _mm256_setzero_pd();
+        for (size_t m = 0; m < in.channels; ++m) sums[m] = _mm256_setzero_pd();
     }
 
     bool live() const { return !_mm256_testz_si256(active, active); }
@@ -271,8 +292,10 @@ struct LaneGroup {
         const __m256i next = lane_bits(bits, idx);
         const __m256d changed = _mm256_castsi256_pd(_mm256_andnot_si256(_mm256_cmpeq_epi64(next, run), active));
         // One piece a lane at most: the run that ends here (at t = 1 for a
-        // lane at the chord's end, else at t).
-        const __m256d piece = _mm256_mul_pd(_mm256_sub_pd(_mm256_blendv_pd(t, one, at_end), run_start), chord_length);
+        // lane at the chord's end, else at t); as add_run(), none backwards
+        // (max with +0: the +0 then added changes nothing).
+        const __m256d forward = _mm256_max_pd(_mm256_sub_pd(_mm256_blendv_pd(t, one, at_end), run_start), _mm256_setzero_pd());
+        const __m256d piece = _mm256_mul_pd(forward, chord_length);
         const __m256d closing = _mm256_or_pd(ending, changed);
         for (size_t m = 0; m < media; ++m) {
             const __m256i bit = _mm256_set1_epi64x(int64_t(1) << m);
@@ -294,12 +317,14 @@ struct LaneGroup {
 // The column's chords in the order of their number of steps (the sum over
 // the axes of the cells' distance), so that the lanes of a vector finish
 // together.
-void column_avx2(const ColumnInput& in, uint32_t j, double* sums_out, std::vector<uint32_t>& order) {
+void column_avx2(const ColumnInput& in, uint32_t j, double* sums_out, ColumnScratch& scratch) {
     const VoxelBits& v = *in.voxels;
     const GridPoint& q = (*in.points)[j];
     // Counting sort by steps (stable: deterministic).
     const int64_t most = v.last[0] + v.last[1] + v.last[2];
-    std::vector<uint32_t> count(size_t(most) + 2, 0);
+    std::vector<uint32_t>& count = scratch.count;
+    std::vector<uint32_t>& order = scratch.order;
+    count.assign(size_t(most) + 2, 0);
     auto steps_of = [&](uint32_t i) {
         const GridPoint& p = (*in.points)[i];
         return std::llabs(p.cell[0] - q.cell[0]) + std::llabs(p.cell[1] - q.cell[1]) + std::llabs(p.cell[2] - q.cell[2]);
@@ -312,13 +337,65 @@ void column_avx2(const ColumnInput& in, uint32_t j, double* sums_out, std::vecto
     LaneGroup group;
     for (uint32_t first = 0; first < j; first += 4) {
         group.start(in, j, order, first);
-        while (group.live()) group.step(v.bits, in.media);
-        group.finish(in.media, sums_out);
+        while (group.live()) group.step(v.bits, in.channels);
+        group.finish(in.channels, sums_out);
     }
 }
 
 #pragma GCC pop_options
 #endif
+
+// A table's walk: the media's bits per voxel (merged, a voxel is inside or
+// not, so that glass next to liquid is one run, as one medium would be), each
+// cell's endpoint, and which walk a column takes.
+struct VoxelTableWalk {
+    std::vector<uint8_t> bits;
+    VoxelBits voxels;
+    std::vector<Vec3> mesh_points;
+    std::vector<GridPoint> points;
+    size_t channels = 0;
+
+    VoxelTableWalk(const Voxelization& vox, const Cells& cells, const ChordsJob& job) {
+        if (vox.media > 8) throw Error(Status::unsupported, "the voxel engine takes at most 8 media");
+        channels = job.merge_media ? 1 : vox.media;
+        bits.assign(vox.grid.voxel_count(), 0);
+        for (size_t s = 0; s < vox.media; ++s)
+            for (size_t v = 0; v < bits.size(); ++v)
+                if (vox.inside[s][v]) bits[v] |= uint8_t(job.merge_media ? 1u : 1u << s);
+        voxels = make_voxel_bits(vox.grid, bits);
+        const uint32_t m = uint32_t(cells.cells.size());
+        mesh_points.resize(m);
+        points.resize(m);
+        for (uint32_t i = 0; i < m; ++i) {
+            mesh_points[i] = cells.cells[i].endpoint(job.endpoints);
+            points[i] = grid_point(voxels, mesh_points[i]);
+        }
+    }
+    ColumnInput input() const { return ColumnInput{&voxels, &points, &mesh_points, channels}; }
+};
+
+bool has_vector_walk() {
+#if LUCENT_VOXEL_AVX2
+    return __builtin_cpu_supports("avx2");
+#else
+    return false;
+#endif
+}
+
+// Column j's sums (chord i's channel c at i * channels + c) by the vector
+// walk or the scalar one; the vector walk only where has_vector_walk().
+void walk_column(const VoxelTableWalk& walk, uint32_t j, bool vector, ColumnScratch& scratch) {
+    scratch.sums.resize(size_t(j) * walk.channels);
+#if LUCENT_VOXEL_AVX2
+    if (vector) {
+        column_avx2(walk.input(), j, scratch.sums.data(), scratch);
+        return;
+    }
+#else
+    (void)vector;
+#endif
+    column_scalar(walk.input(), j, scratch.sums.data());
+}
 
 }  // namespace
 
@@ -327,50 +404,37 @@ double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_
     if (voxel_bits.size() != grid.voxel_count())
         throw Error(Status::usage, "voxel_segment_length: one byte per voxel of the grid expected");
     const VoxelBits v = make_voxel_bits(grid, voxel_bits);
-    double sums[8] = {};
-    Walk w;
-    if (start_walk(v, grid_point(v, p), grid_point(v, q), length(sub(q, p)), w)) walk_runs(v, w, 8, sums);
     double sum = 0.0;
-    for (size_t m = 0; m < 8; ++m)
-        if (mask & (1u << m)) sum += sums[m];
+    Walk w;
+    if (start_walk(v, grid_point(v, p), grid_point(v, q), length(sub(q, p)), w))
+        walk_runs(v, w, mask, RunSum::union_of_bits, 1, &sum);
     return sum;
 }
 
+bool voxel_column_sums(const Voxelization& vox, const Cells& cells, const ChordsJob& job, uint32_t j,
+                       bool vector_walk, std::vector<double>& sums) {
+    if (j >= cells.cells.size()) throw Error(Status::usage, "voxel_column_sums: no such column");
+    if (vector_walk && !has_vector_walk()) return false;
+    const VoxelTableWalk walk(vox, cells, job);
+    ColumnScratch scratch;
+    walk_column(walk, j, vector_walk, scratch);
+    sums = std::move(scratch.sums);
+    return true;
+}
+
 ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const ChordsJob& job, uint64_t max_bytes) {
-    if (vox.media > 8) throw Error(Status::unsupported, "the voxel engine takes at most 8 media");
+    const VoxelTableWalk walk(vox, cells, job);
     const uint32_t m = uint32_t(cells.cells.size());
-    const size_t channels = job.merge_media ? 1 : vox.media;
+    const size_t channels = walk.channels;
     ChordTable table = chords_detail::new_table(m, channels, max_bytes);
-    // Merged, a voxel is inside or not, so that glass next to liquid is one
-    // run, as one medium would be.
-    std::vector<uint8_t> bits(vox.grid.voxel_count(), 0);
-    for (size_t s = 0; s < vox.media; ++s)
-        for (size_t v = 0; v < bits.size(); ++v)
-            if (vox.inside[s][v]) bits[v] |= uint8_t(job.merge_media ? 1u : 1u << s);
-    const VoxelBits voxels = make_voxel_bits(vox.grid, bits);
-    std::vector<GridPoint> points(m);
-    std::vector<Vec3> mesh_points(m);
-    for (uint32_t i = 0; i < m; ++i) {
-        mesh_points[i] = cells.cells[i].endpoint(job.endpoints);
-        points[i] = grid_point(voxels, mesh_points[i]);
-    }
-    const ColumnInput in{&voxels, &points, &mesh_points, channels};
-#if LUCENT_VOXEL_AVX2
-    const bool avx2 = __builtin_cpu_supports("avx2") && std::getenv("LUCENT_NO_AVX2") == nullptr;
-#endif
+    const bool vector = has_vector_walk() && std::getenv("LUCENT_NO_AVX2") == nullptr;
     chords_detail::for_each_column(m, job, [&](uint32_t j) {
-        thread_local std::vector<double> sums;
-        thread_local std::vector<uint32_t> order;
-        sums.resize(size_t(j) * channels);
-#if LUCENT_VOXEL_AVX2
-        if (avx2) column_avx2(in, j, sums.data(), order);
-        else column_scalar(in, j, sums.data());
-#else
-        column_scalar(in, j, sums.data());
-#endif
+        thread_local ColumnScratch scratch;
+        walk_column(walk, j, vector, scratch);
         const uint64_t base = packed_count(j);
         for (uint32_t i = 0; i < j; ++i)
-            for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(sums[size_t(i) * channels + c]);
+            for (size_t c = 0; c < channels; ++c)
+                table.thickness[c][base + i] = float(scratch.sums[size_t(i) * channels + c]);
     });
     return table;
 }

@@ -54,13 +54,24 @@ struct ChordsJob {
 ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const ChordsJob& job,
                         uint64_t max_bytes = uint64_t(8) << 30);
 
-// Length of the segment [p, q] inside the voxels whose bit in `mask` is set
-// in voxel_bits (one byte per voxel, Grid::index order), by a 3D DDA: the
-// scalar walk of voxel_chords, whose table holds the same value as a float
-// (bits = the media's inside bits, mask = the medium's). Exposed for tests;
-// throws Error(Status::usage) when voxel_bits is not one byte per voxel.
+// Length of the segment [p, q] inside the voxels with any bit of `mask` set
+// in voxel_bits (one byte per voxel, Grid::index order), by voxel_chords'
+// scalar walk. p and q are meant to lie in the grid: a point outside starts
+// or ends the walk in the nearest voxel, and the result is never negative.
+// With voxel_bits the media's inside bits (bit m: medium m) and
+// one medium's bit as the mask, it is that medium's table entry in double
+// wherever no voxel holds two media. Exposed for tests; throws
+// Error(Status::usage) when voxel_bits is not one byte per voxel.
 double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_bits, uint8_t mask,
                             const Vec3& p, const Vec3& q);
+
+// voxel_chords' sums for column j (chord (i, j) for every i < j, channel c at
+// sums[i * channels + c]) in double, by its vector walk (AVX2: four chords at
+// a time) or by its scalar walk, for tests that compare the two. Returns
+// false, and leaves sums alone, when the vector walk is asked for and this
+// build or CPU has none.
+bool voxel_column_sums(const Voxelization& vox, const Cells& cells, const ChordsJob& job, uint32_t j,
+                       bool vector_walk, std::vector<double>& sums);
 
 // The exact engine's queries: the solids (all of one mesh, one medium each)
 // prepared once, then the thickness of any segment, from any thread.

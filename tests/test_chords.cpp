@@ -944,7 +944,7 @@ TEST_CASE("voxel walks on random grids of up to eight media: the vector walk's s
     else WARN("no vector walk in this build or on this CPU: only the scalar walk was run");
 }
 
-TEST_CASE("voxel_segment_length: a mask of several media counts each voxel once; no negative length from outside the grid",
+TEST_CASE("voxel_segment_length: a mask of several media counts each voxel once and a start outside the grid gives no negative length",
           "[chords]") {
     Grid g;
     g.origin = {0.0, 0.0, 0.0};

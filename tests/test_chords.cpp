@@ -921,7 +921,8 @@ TEST_CASE("voxel walks on random grids of up to eight media: the vector walk's s
                 if (!voxel_column_sums(vox, cells, job, j, true, vector)) continue;
                 ++vector_columns;
                 REQUIRE(vector.size() == scalar.size());
-                CHECK(std::memcmp(vector.data(), scalar.data(), scalar.size() * sizeof(double)) == 0);
+                // (Column 0 has no chords: memcmp may not take its null data.)
+                CHECK((scalar.empty() || std::memcmp(vector.data(), scalar.data(), scalar.size() * sizeof(double)) == 0));
                 // Each sum within [0, the chord's length].
                 const size_t channels = merged ? 1 : vox.media;
                 for (uint32_t i = 0; i < j; ++i) {

@@ -870,7 +870,7 @@ TEST_CASE("voxel walks on random grids of up to eight media: the vector walk's s
     // one ulp off a face, sharing coordinates (chords along an axis or a
     // face), repeated (no length) and anywhere; every column, both walks.
     std::mt19937_64 rng(41);
-    size_t columns = 0, vector_columns = 0, walked = 0, along_axis = 0, zero_length = 0;
+    size_t columns = 0, vector_columns[2] = {0, 0}, walked = 0, along_axis = 0, zero_length = 0;
     for (int trial = 0; trial < 24; ++trial) {
         Voxelization vox;
         vox.grid.origin = {double(int(rng() % 7)) - 3.0, 0.25, -1.0};
@@ -914,15 +914,20 @@ TEST_CASE("voxel walks on random grids of up to eight media: the vector walk's s
             ChordsJob job;
             job.merge_media = merged;
             for (uint32_t j = 0; j < m; ++j) {
-                std::vector<double> scalar, vector;
-                REQUIRE(voxel_column_sums(vox, cells, job, j, false, scalar));
+                std::vector<double> scalar;
+                REQUIRE(voxel_column_sums(vox, cells, job, j, 1, scalar));
                 ++columns;
                 walked += j;
-                if (!voxel_column_sums(vox, cells, job, j, true, vector)) continue;
-                ++vector_columns;
-                REQUIRE(vector.size() == scalar.size());
-                // (Column 0 has no chords: memcmp may not take its null data.)
-                CHECK((scalar.empty() || std::memcmp(vector.data(), scalar.data(), scalar.size() * sizeof(double)) == 0));
+                for (uint32_t lanes : {4u, 8u}) {
+                    std::vector<double> vector;
+                    if (!voxel_column_sums(vox, cells, job, j, lanes, vector)) continue;
+                    ++vector_columns[lanes / 8];
+                    REQUIRE(vector.size() == scalar.size());
+                    // (Column 0 has no chords: memcmp may not take its null data.)
+                    CAPTURE(lanes);
+                    CHECK((scalar.empty() ||
+                           std::memcmp(vector.data(), scalar.data(), scalar.size() * sizeof(double)) == 0));
+                }
                 // Each sum within [0, the chord's length].
                 const size_t channels = merged ? 1 : vox.media;
                 for (uint32_t i = 0; i < j; ++i) {
@@ -935,14 +940,16 @@ TEST_CASE("voxel walks on random grids of up to eight media: the vector walk's s
             }
         }
     }
-    CAPTURE(columns, vector_columns, walked, along_axis, zero_length);
+    CAPTURE(columns, vector_columns[0], vector_columns[1], walked, along_axis, zero_length);
     CHECK(walked > 5000);
     CHECK(along_axis > 50);
     CHECK(zero_length > 10);
-    // Where the vector walk exists (GCC on x86-64 with AVX2), every column
-    // took it.
-    if (vector_columns != 0) CHECK(vector_columns == columns);
-    else WARN("no vector walk in this build or on this CPU: only the scalar walk was run");
+    // Where a vector walk exists (GCC on x86-64 with AVX2, AVX-512), every
+    // column took it.
+    for (size_t w = 0; w < 2; ++w) {
+        if (vector_columns[w] != 0) CHECK(vector_columns[w] == columns);
+        else WARN((w == 0 ? "no AVX2" : "no AVX-512") << " walk in this build or on this CPU");
+    }
 }
 
 TEST_CASE("voxel_segment_length: a mask of several media counts each voxel once and a start outside the grid gives no negative length",

@@ -182,6 +182,31 @@ void column_scalar(const ColumnInput& in, uint32_t j, double* sums_out) {
     }
 }
 
+// The column's chords in the order of their number of steps (the sum over
+// the axes of the cells' distance), so that the lanes of a vector finish
+// together: scratch.order. A counting sort, stable, so deterministic.
+void order_by_steps(const ColumnInput& in, uint32_t j, ColumnScratch& scratch) {
+    const VoxelBits& v = *in.voxels;
+    const GridPoint& q = (*in.points)[j];
+    const int64_t most = v.last[0] + v.last[1] + v.last[2];
+    std::vector<uint32_t>& count = scratch.count;
+    std::vector<uint32_t>& order = scratch.order;
+    count.assign(size_t(most) + 2, 0);
+    auto steps_of = [&](uint32_t i) {
+        const GridPoint& p = (*in.points)[i];
+        return std::llabs(p.cell[0] - q.cell[0]) + std::llabs(p.cell[1] - q.cell[1]) + std::llabs(p.cell[2] - q.cell[2]);
+    };
+    for (uint32_t i = 0; i < j; ++i) ++count[size_t(steps_of(i)) + 1];
+    for (size_t s = 1; s < count.size(); ++s) count[s] += count[s - 1];
+    order.resize(j);
+    for (uint32_t i = 0; i < j; ++i) order[count[size_t(steps_of(i))]++] = i;
+}
+
+// A lane that holds no chord, or one without length: never steps or adds;
+// its values only keep its arithmetic finite, and voxel 0 is its (unused)
+// read.
+const Walk finished_lane = Walk{{0.5, 0.5, 0.5}, {0.0, 0.0, 0.0}, {0, 0, 0}, {1, 1, 1}, 0, 0.0};
+
 #if LUCENT_VOXEL_AVX2
 #pragma GCC push_options
 #pragma GCC target("avx2")
@@ -224,9 +249,7 @@ struct LaneGroup {
             if (has_chord) chord[lanes++] = i;
             const bool walks = has_chord && start_walk(v, (*in.points)[i], (*in.points)[j],
                                                        length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w);
-            // A finished lane never steps or adds; its values only keep its
-            // arithmetic finite, and voxel 0 is its (unused) read.
-            if (!walks) w = Walk{{0.5, 0.5, 0.5}, {0.0, 0.0, 0.0}, {0, 0, 0}, {1, 1, 1}, 0, 0.0};
+            if (!walks) w = finished_lane;
             for (size_t a = 0; a < 3; ++a) {
                 t_max[a][k] = w.t_max[a];
                 t_delta[a][k] = w.t_delta[a];
@@ -314,30 +337,140 @@ struct LaneGroup {
     }
 };
 
-// The column's chords in the order of their number of steps (the sum over
-// the axes of the cells' distance), so that the lanes of a vector finish
-// together.
 void column_avx2(const ColumnInput& in, uint32_t j, double* sums_out, ColumnScratch& scratch) {
-    const VoxelBits& v = *in.voxels;
-    const GridPoint& q = (*in.points)[j];
-    // Counting sort by steps (stable: deterministic).
-    const int64_t most = v.last[0] + v.last[1] + v.last[2];
-    std::vector<uint32_t>& count = scratch.count;
-    std::vector<uint32_t>& order = scratch.order;
-    count.assign(size_t(most) + 2, 0);
-    auto steps_of = [&](uint32_t i) {
-        const GridPoint& p = (*in.points)[i];
-        return std::llabs(p.cell[0] - q.cell[0]) + std::llabs(p.cell[1] - q.cell[1]) + std::llabs(p.cell[2] - q.cell[2]);
-    };
-    for (uint32_t i = 0; i < j; ++i) ++count[size_t(steps_of(i)) + 1];
-    for (size_t s = 1; s < count.size(); ++s) count[s] += count[s - 1];
-    order.resize(j);
-    for (uint32_t i = 0; i < j; ++i) order[count[size_t(steps_of(i))]++] = i;
-
+    order_by_steps(in, j, scratch);
     LaneGroup group;
     for (uint32_t first = 0; first < j; first += 4) {
-        group.start(in, j, order, first);
-        while (group.live()) group.step(v.bits, in.channels);
+        group.start(in, j, scratch.order, first);
+        while (group.live()) group.step(in.voxels->bits, in.channels);
+        group.finish(in.channels, sums_out);
+    }
+}
+
+#pragma GCC pop_options
+
+// The same walk in eight lanes of AVX-512 (F) registers, with mask
+// registers: a lane that does not close a run keeps its sum (a masked add),
+// which is walk_runs()'s too. 1.6x the four lanes' speed on the bottle at 40
+// (one thread, 0.49 against 0.80 s).
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+
+struct LaneGroup8 {
+    __m512d tx, ty, tz, dx, dy, dz, chord_length, run_start;
+    __m512i sx, sy, sz, lx, ly, lz, idx, run;
+    __mmask8 active;
+    __m512d sums[8];
+    uint32_t chord[8];
+    size_t lanes = 0;
+
+    static __m512i voxel_bits(const uint8_t* bits, __m512i idx) {
+        alignas(64) int64_t at[8];
+        _mm512_store_si512(at, idx);
+        return _mm512_set_epi64(bits[at[7]], bits[at[6]], bits[at[5]], bits[at[4]], bits[at[3]], bits[at[2]],
+                                bits[at[1]], bits[at[0]]);
+    }
+
+    void start(const ColumnInput& in, uint32_t j, const std::vector<uint32_t>& order, uint32_t first) {
+        const VoxelBits& v = *in.voxels;
+        alignas(64) double t_max[3][8], t_delta[3][8], len[8];
+        alignas(64) int64_t stride[3][8], left[3][8], index[8];
+        unsigned live = 0;
+        lanes = 0;
+        for (size_t k = 0; k < 8; ++k) {
+            Walk w;
+            const bool has_chord = first + k < j;
+            const uint32_t i = has_chord ? order[first + k] : 0;
+            if (has_chord) chord[lanes++] = i;
+            const bool walks = has_chord && start_walk(v, (*in.points)[i], (*in.points)[j],
+                                                       length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w);
+            if (!walks) w = finished_lane;
+            for (size_t a = 0; a < 3; ++a) {
+                t_max[a][k] = w.t_max[a];
+                t_delta[a][k] = w.t_delta[a];
+                stride[a][k] = w.stride[a];
+                left[a][k] = w.left[a];
+            }
+            index[k] = w.index;
+            len[k] = w.length;
+            if (walks) live |= 1u << k;
+        }
+        tx = _mm512_load_pd(t_max[0]);
+        ty = _mm512_load_pd(t_max[1]);
+        tz = _mm512_load_pd(t_max[2]);
+        dx = _mm512_load_pd(t_delta[0]);
+        dy = _mm512_load_pd(t_delta[1]);
+        dz = _mm512_load_pd(t_delta[2]);
+        sx = _mm512_load_si512(stride[0]);
+        sy = _mm512_load_si512(stride[1]);
+        sz = _mm512_load_si512(stride[2]);
+        lx = _mm512_load_si512(left[0]);
+        ly = _mm512_load_si512(left[1]);
+        lz = _mm512_load_si512(left[2]);
+        idx = _mm512_load_si512(index);
+        active = __mmask8(live);
+        chord_length = _mm512_load_pd(len);
+        run = voxel_bits(v.bits, idx);
+        run_start = _mm512_setzero_pd();
+        for (size_t m = 0; m < in.channels; ++m) sums[m] = _mm512_setzero_pd();
+    }
+
+    bool live() const { return active != 0; }
+
+    // One step of every live lane, as LaneGroup::step().
+    void step(const uint8_t* bits, size_t media) {
+        const __m512d one = _mm512_set1_pd(1.0);
+        const __mmask8 x_le_y = _mm512_cmp_pd_mask(tx, ty, _CMP_LE_OQ), x_le_z = _mm512_cmp_pd_mask(tx, tz, _CMP_LE_OQ);
+        const __mmask8 y_le_z = _mm512_cmp_pd_mask(ty, tz, _CMP_LE_OQ);
+        const __mmask8 on_x = x_le_y & x_le_z, on_y = __mmask8(~x_le_y & y_le_z), on_z = __mmask8(~(on_x | on_y));
+        const __m512d t = _mm512_mask_blend_pd(on_x, _mm512_mask_blend_pd(on_y, tz, ty), tx);
+        const __m512i left_here = _mm512_mask_blend_epi64(on_x, _mm512_mask_blend_epi64(on_y, lz, ly), lx);
+        const __mmask8 at_end = active & _mm512_cmp_pd_mask(t, one, _CMP_NLT_UQ);
+        const __mmask8 at_side =
+            active & __mmask8(~at_end) & _mm512_cmpeq_epi64_mask(left_here, _mm512_setzero_si512());
+        const __mmask8 ending = at_end | at_side;
+        active = active & __mmask8(~ending);
+        const __mmask8 mx = on_x & active, my = on_y & active, mz = on_z & active;
+        const __m512i one_step = _mm512_set1_epi64(1);
+        lx = _mm512_mask_sub_epi64(lx, mx, lx, one_step);
+        ly = _mm512_mask_sub_epi64(ly, my, ly, one_step);
+        lz = _mm512_mask_sub_epi64(lz, mz, lz, one_step);
+        idx = _mm512_mask_add_epi64(idx, mx, idx, sx);
+        idx = _mm512_mask_add_epi64(idx, my, idx, sy);
+        idx = _mm512_mask_add_epi64(idx, mz, idx, sz);
+        tx = _mm512_mask_add_pd(tx, mx, t, dx);
+        ty = _mm512_mask_add_pd(ty, my, t, dy);
+        tz = _mm512_mask_add_pd(tz, mz, t, dz);
+        const __m512i next = voxel_bits(bits, idx);
+        const __mmask8 changed = active & __mmask8(~_mm512_cmpeq_epi64_mask(next, run));
+        // (maskz with every lane: _mm512_max_pd's undefined pass-through
+        // draws a false -Wmaybe-uninitialized from GCC 12.)
+        const __m512d forward = _mm512_maskz_max_pd(
+            __mmask8(0xFF), _mm512_sub_pd(_mm512_mask_blend_pd(at_end, t, one), run_start), _mm512_setzero_pd());
+        const __m512d piece = _mm512_mul_pd(forward, chord_length);
+        const __mmask8 closing = ending | changed;
+        for (size_t m = 0; m < media; ++m) {
+            const __mmask8 has = _mm512_test_epi64_mask(run, _mm512_set1_epi64(int64_t(1) << m));
+            sums[m] = _mm512_mask_add_pd(sums[m], closing & has, sums[m], piece);
+        }
+        run_start = _mm512_mask_blend_pd(changed, run_start, t);
+        run = _mm512_mask_blend_epi64(changed, run, next);
+    }
+
+    void finish(size_t media, double* sums_out) const {
+        alignas(64) double lane_sums[8][8];
+        for (size_t m = 0; m < media; ++m) _mm512_store_pd(lane_sums[m], sums[m]);
+        for (size_t k = 0; k < lanes; ++k)
+            for (size_t m = 0; m < media; ++m) sums_out[size_t(chord[k]) * media + m] = lane_sums[m][k];
+    }
+};
+
+void column_avx512(const ColumnInput& in, uint32_t j, double* sums_out, ColumnScratch& scratch) {
+    order_by_steps(in, j, scratch);
+    LaneGroup8 group;
+    for (uint32_t first = 0; first < j; first += 8) {
+        group.start(in, j, scratch.order, first);
+        while (group.live()) group.step(in.voxels->bits, in.channels);
         group.finish(in.channels, sums_out);
     }
 }
@@ -374,25 +507,39 @@ struct VoxelTableWalk {
     ColumnInput input() const { return ColumnInput{&voxels, &points, &mesh_points, channels}; }
 };
 
-bool has_vector_walk() {
+// Whether this build and CPU have the walk of `lanes` lanes: 1 (scalar), 4
+// (AVX2) or 8 (AVX-512 F).
+bool has_walk(uint32_t lanes) {
 #if LUCENT_VOXEL_AVX2
-    return __builtin_cpu_supports("avx2");
-#else
-    return false;
+    if (lanes == 4) return __builtin_cpu_supports("avx2");
+    if (lanes == 8) return __builtin_cpu_supports("avx512f");
 #endif
+    return lanes == 1;
 }
 
-// Column j's sums (chord i's channel c at i * channels + c) by the vector
-// walk or the scalar one; the vector walk only where has_vector_walk().
-void walk_column(const VoxelTableWalk& walk, uint32_t j, bool vector, ColumnScratch& scratch) {
+// The widest walk, unless LUCENT_NO_AVX2 (scalar) or LUCENT_NO_AVX512 (at
+// most four lanes) says otherwise.
+uint32_t default_lanes() {
+    if (std::getenv("LUCENT_NO_AVX2") != nullptr) return 1;
+    if (std::getenv("LUCENT_NO_AVX512") == nullptr && has_walk(8)) return 8;
+    return has_walk(4) ? 4 : 1;
+}
+
+// Column j's sums (chord i's channel c at i * channels + c) by the walk of
+// `lanes` lanes, which has_walk() has.
+void walk_column(const VoxelTableWalk& walk, uint32_t j, uint32_t lanes, ColumnScratch& scratch) {
     scratch.sums.resize(size_t(j) * walk.channels);
 #if LUCENT_VOXEL_AVX2
-    if (vector) {
+    if (lanes == 8) {
+        column_avx512(walk.input(), j, scratch.sums.data(), scratch);
+        return;
+    }
+    if (lanes == 4) {
         column_avx2(walk.input(), j, scratch.sums.data(), scratch);
         return;
     }
 #else
-    (void)vector;
+    (void)lanes;
 #endif
     column_scalar(walk.input(), j, scratch.sums.data());
 }
@@ -411,13 +558,14 @@ double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_
     return sum;
 }
 
-bool voxel_column_sums(const Voxelization& vox, const Cells& cells, const ChordsJob& job, uint32_t j,
-                       bool vector_walk, std::vector<double>& sums) {
+bool voxel_column_sums(const Voxelization& vox, const Cells& cells, const ChordsJob& job, uint32_t j, uint32_t lanes,
+                       std::vector<double>& sums) {
     if (j >= cells.cells.size()) throw Error(Status::usage, "voxel_column_sums: no such column");
-    if (vector_walk && !has_vector_walk()) return false;
+    if (lanes != 1 && lanes != 4 && lanes != 8) throw Error(Status::usage, "voxel_column_sums: lanes are 1, 4 or 8");
+    if (!has_walk(lanes)) return false;
     const VoxelTableWalk walk(vox, cells, job);
     ColumnScratch scratch;
-    walk_column(walk, j, vector_walk, scratch);
+    walk_column(walk, j, lanes, scratch);
     sums = std::move(scratch.sums);
     return true;
 }
@@ -427,10 +575,10 @@ ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const Chord
     const uint32_t m = uint32_t(cells.cells.size());
     const size_t channels = walk.channels;
     ChordTable table = chords_detail::new_table(m, channels, max_bytes);
-    const bool vector = has_vector_walk() && std::getenv("LUCENT_NO_AVX2") == nullptr;
+    const uint32_t lanes = default_lanes();
     chords_detail::for_each_column(m, job, [&](uint32_t j) {
         thread_local ColumnScratch scratch;
-        walk_column(walk, j, vector, scratch);
+        walk_column(walk, j, lanes, scratch);
         const uint64_t base = packed_count(j);
         for (uint32_t i = 0; i < j; ++i)
             for (size_t c = 0; c < channels; ++c)

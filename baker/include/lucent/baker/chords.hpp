@@ -66,12 +66,13 @@ double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_
                             const Vec3& p, const Vec3& q);
 
 // voxel_chords' sums for column j (chord (i, j) for every i < j, channel c at
-// sums[i * channels + c]) in double, by its vector walk (AVX2: four chords at
-// a time) or by its scalar walk, for tests that compare the two. Returns
-// false, and leaves sums alone, when the vector walk is asked for and this
-// build or CPU has none.
-bool voxel_column_sums(const Voxelization& vox, const Cells& cells, const ChordsJob& job, uint32_t j,
-                       bool vector_walk, std::vector<double>& sums);
+// sums[i * channels + c]) in double, by its walk of `lanes` chords at a time:
+// 1 (scalar), 4 (AVX2) or 8 (AVX-512), for tests that compare them. Returns
+// false, and leaves sums alone, when this build or CPU has no such walk.
+// (voxel_chords takes the widest; LUCENT_NO_AVX512 keeps it to 4 lanes,
+// LUCENT_NO_AVX2 to the scalar walk.)
+bool voxel_column_sums(const Voxelization& vox, const Cells& cells, const ChordsJob& job, uint32_t j, uint32_t lanes,
+                       std::vector<double>& sums);
 
 // The exact engine's queries: the solids (all of one mesh, one medium each)
 // prepared once, then the thickness of any segment, from any thread.

@@ -4,11 +4,12 @@
 //
 // The walk sums whole runs: consecutive voxels with the same medium bits
 // add one piece, (t_end - t_start) * length, when the run ends. A bake walks
-// a column's chords four at a time in AVX2 lanes where the CPU has it; the
-// lanes compute what the scalar walk computes, operation for operation, so
-// both give the same bits (tests compare them; LUCENT_NO_AVX2=1 forces the
-// scalar walk). A DDA step depends on the step before (which face comes
-// next), a chain of about 20 cycles; four chords in one vector step together.
+// a column's chords eight at a time in AVX-512 lanes, or four in AVX2 lanes,
+// where the CPU has them; the lanes compute what the scalar walk computes,
+// operation for operation, so all give the same bits (tests compare them;
+// LUCENT_NO_AVX512=1 keeps the bake to AVX2, LUCENT_NO_AVX2=1 to the scalar
+// walk). A DDA step depends on the step before (which face comes next), a
+// chain of about 20 cycles; the chords in one vector step together.
 #include "lucent/baker/chords.hpp"
 
 #include "chords_table.hpp"

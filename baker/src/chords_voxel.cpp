@@ -208,6 +208,46 @@ void order_by_steps(const ColumnInput& in, uint32_t j, ColumnScratch& scratch) {
 // read.
 const Walk finished_lane = Walk{{0.5, 0.5, 0.5}, {0.0, 0.0, 0.0}, {0, 0, 0}, {1, 1, 1}, 0, 0.0};
 
+// The starting state of L lanes, lane by lane, for a vector group to load:
+// chords order[first, first + L) of column j (those below j); lanes without
+// a chord, or whose chord has no length, start finished (live bit clear).
+template <size_t L>
+struct LaneStart {
+    alignas(64) double t_max[3][L], t_delta[3][L], length[L];
+    alignas(64) int64_t stride[3][L], left[3][L], index[L];
+    unsigned live = 0;  // bit k: lane k walks
+    uint32_t chord[L];
+    size_t lanes = 0;  // how many of the L hold a chord
+
+    LaneStart(const ColumnInput& in, uint32_t j, const std::vector<uint32_t>& order, uint32_t first) {
+        for (size_t k = 0; k < L; ++k) {
+            Walk w;
+            const bool has_chord = first + k < j;
+            const uint32_t i = has_chord ? order[first + k] : 0;
+            if (has_chord) chord[lanes++] = i;
+            const bool walks = has_chord && start_walk(*in.voxels, (*in.points)[i], (*in.points)[j],
+                                                       lucent::length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w);
+            if (!walks) w = finished_lane;
+            for (size_t a = 0; a < 3; ++a) {
+                t_max[a][k] = w.t_max[a];
+                t_delta[a][k] = w.t_delta[a];
+                stride[a][k] = w.stride[a];
+                left[a][k] = w.left[a];
+            }
+            index[k] = w.index;
+            length[k] = w.length;
+            if (walks) live |= 1u << k;
+        }
+    }
+};
+
+// Writes lane k's sums (lane_sums[m][k], medium m) to its chord's place.
+template <size_t L>
+void scatter_sums(const double (*lane_sums)[L], const uint32_t* chord, size_t lanes, size_t media, double* sums_out) {
+    for (size_t k = 0; k < lanes; ++k)
+        for (size_t m = 0; m < media; ++m) sums_out[size_t(chord[k]) * media + m] = lane_sums[m][k];
+}
+
 #if LUCENT_VOXEL_AVX2
 #pragma GCC push_options
 #pragma GCC target("avx2")
@@ -239,44 +279,27 @@ struct LaneGroup {
     // Chords order[first, first + 4) of column j (those below j); lanes
     // without a chord, or whose chord has no length, start finished.
     void start(const ColumnInput& in, uint32_t j, const std::vector<uint32_t>& order, uint32_t first) {
-        const VoxelBits& v = *in.voxels;
-        alignas(32) double t_max[3][4], t_delta[3][4], len[4];
-        alignas(32) int64_t stride[3][4], left[3][4], index[4], live[4];
-        lanes = 0;
-        for (size_t k = 0; k < 4; ++k) {
-            Walk w;
-            const bool has_chord = first + k < j;
-            const uint32_t i = has_chord ? order[first + k] : 0;
-            if (has_chord) chord[lanes++] = i;
-            const bool walks = has_chord && start_walk(v, (*in.points)[i], (*in.points)[j],
-                                                       length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w);
-            if (!walks) w = finished_lane;
-            for (size_t a = 0; a < 3; ++a) {
-                t_max[a][k] = w.t_max[a];
-                t_delta[a][k] = w.t_delta[a];
-                stride[a][k] = w.stride[a];
-                left[a][k] = w.left[a];
-            }
-            index[k] = w.index;
-            len[k] = w.length;
-            live[k] = walks ? -1 : 0;
-        }
-        tx = _mm256_load_pd(t_max[0]);
-        ty = _mm256_load_pd(t_max[1]);
-        tz = _mm256_load_pd(t_max[2]);
-        dx = _mm256_load_pd(t_delta[0]);
-        dy = _mm256_load_pd(t_delta[1]);
-        dz = _mm256_load_pd(t_delta[2]);
-        sx = load_i(stride[0]);
-        sy = load_i(stride[1]);
-        sz = load_i(stride[2]);
-        lx = load_i(left[0]);
-        ly = load_i(left[1]);
-        lz = load_i(left[2]);
-        idx = load_i(index);
+        const LaneStart<4> at(in, j, order, first);
+        lanes = at.lanes;
+        std::copy(at.chord, at.chord + at.lanes, chord);
+        alignas(32) int64_t live[4];
+        for (size_t k = 0; k < 4; ++k) live[k] = (at.live >> k) & 1 ? -1 : 0;
+        tx = _mm256_load_pd(at.t_max[0]);
+        ty = _mm256_load_pd(at.t_max[1]);
+        tz = _mm256_load_pd(at.t_max[2]);
+        dx = _mm256_load_pd(at.t_delta[0]);
+        dy = _mm256_load_pd(at.t_delta[1]);
+        dz = _mm256_load_pd(at.t_delta[2]);
+        sx = load_i(at.stride[0]);
+        sy = load_i(at.stride[1]);
+        sz = load_i(at.stride[2]);
+        lx = load_i(at.left[0]);
+        ly = load_i(at.left[1]);
+        lz = load_i(at.left[2]);
+        idx = load_i(at.index);
         active = load_i(live);
-        chord_length = _mm256_load_pd(len);
-        run = lane_bits(v.bits, idx);
+        chord_length = _mm256_load_pd(at.length);
+        run = lane_bits(in.voxels->bits, idx);
         run_start = _mm256_setzero_pd();
         for (size_t m = 0; m < in.channels; ++m) sums[m] = _mm256_setzero_pd();
     }
@@ -333,8 +356,7 @@ struct LaneGroup {
     void finish(size_t media, double* sums_out) const {
         alignas(32) double lane_sums[8][4];
         for (size_t m = 0; m < media; ++m) _mm256_store_pd(lane_sums[m], sums[m]);
-        for (size_t k = 0; k < lanes; ++k)
-            for (size_t m = 0; m < media; ++m) sums_out[size_t(chord[k]) * media + m] = lane_sums[m][k];
+        scatter_sums<4>(lane_sums, chord, lanes, media, sums_out);
     }
 };
 
@@ -373,45 +395,25 @@ struct LaneGroup8 {
     }
 
     void start(const ColumnInput& in, uint32_t j, const std::vector<uint32_t>& order, uint32_t first) {
-        const VoxelBits& v = *in.voxels;
-        alignas(64) double t_max[3][8], t_delta[3][8], len[8];
-        alignas(64) int64_t stride[3][8], left[3][8], index[8];
-        unsigned live = 0;
-        lanes = 0;
-        for (size_t k = 0; k < 8; ++k) {
-            Walk w;
-            const bool has_chord = first + k < j;
-            const uint32_t i = has_chord ? order[first + k] : 0;
-            if (has_chord) chord[lanes++] = i;
-            const bool walks = has_chord && start_walk(v, (*in.points)[i], (*in.points)[j],
-                                                       length(sub((*in.mesh_points)[j], (*in.mesh_points)[i])), w);
-            if (!walks) w = finished_lane;
-            for (size_t a = 0; a < 3; ++a) {
-                t_max[a][k] = w.t_max[a];
-                t_delta[a][k] = w.t_delta[a];
-                stride[a][k] = w.stride[a];
-                left[a][k] = w.left[a];
-            }
-            index[k] = w.index;
-            len[k] = w.length;
-            if (walks) live |= 1u << k;
-        }
-        tx = _mm512_load_pd(t_max[0]);
-        ty = _mm512_load_pd(t_max[1]);
-        tz = _mm512_load_pd(t_max[2]);
-        dx = _mm512_load_pd(t_delta[0]);
-        dy = _mm512_load_pd(t_delta[1]);
-        dz = _mm512_load_pd(t_delta[2]);
-        sx = _mm512_load_si512(stride[0]);
-        sy = _mm512_load_si512(stride[1]);
-        sz = _mm512_load_si512(stride[2]);
-        lx = _mm512_load_si512(left[0]);
-        ly = _mm512_load_si512(left[1]);
-        lz = _mm512_load_si512(left[2]);
-        idx = _mm512_load_si512(index);
-        active = __mmask8(live);
-        chord_length = _mm512_load_pd(len);
-        run = voxel_bits(v.bits, idx);
+        const LaneStart<8> at(in, j, order, first);
+        lanes = at.lanes;
+        std::copy(at.chord, at.chord + at.lanes, chord);
+        tx = _mm512_load_pd(at.t_max[0]);
+        ty = _mm512_load_pd(at.t_max[1]);
+        tz = _mm512_load_pd(at.t_max[2]);
+        dx = _mm512_load_pd(at.t_delta[0]);
+        dy = _mm512_load_pd(at.t_delta[1]);
+        dz = _mm512_load_pd(at.t_delta[2]);
+        sx = _mm512_load_si512(at.stride[0]);
+        sy = _mm512_load_si512(at.stride[1]);
+        sz = _mm512_load_si512(at.stride[2]);
+        lx = _mm512_load_si512(at.left[0]);
+        ly = _mm512_load_si512(at.left[1]);
+        lz = _mm512_load_si512(at.left[2]);
+        idx = _mm512_load_si512(at.index);
+        active = __mmask8(at.live);
+        chord_length = _mm512_load_pd(at.length);
+        run = voxel_bits(in.voxels->bits, idx);
         run_start = _mm512_setzero_pd();
         for (size_t m = 0; m < in.channels; ++m) sums[m] = _mm512_setzero_pd();
     }
@@ -461,8 +463,7 @@ struct LaneGroup8 {
     void finish(size_t media, double* sums_out) const {
         alignas(64) double lane_sums[8][8];
         for (size_t m = 0; m < media; ++m) _mm512_store_pd(lane_sums[m], sums[m]);
-        for (size_t k = 0; k < lanes; ++k)
-            for (size_t m = 0; m < media; ++m) sums_out[size_t(chord[k]) * media + m] = lane_sums[m][k];
+        scatter_sums<8>(lane_sums, chord, lanes, media, sums_out);
     }
 };
 

@@ -9,7 +9,8 @@
 // operation for operation, so all give the same bits (tests compare them;
 // LUCENT_NO_AVX512=1 keeps the bake to AVX2, LUCENT_NO_AVX2=1 to the scalar
 // walk). A DDA step depends on the step before (which face comes next), a
-// chain of about 20 cycles; the chords in one vector step together.
+// chain of about 22 cycles measured (docs/chords.md); the chords in one
+// vector step together.
 #include "lucent/baker/chords.hpp"
 
 #include "chords_table.hpp"

@@ -24,6 +24,10 @@
 // before the exact engine; issue 4's earlier figures are on those.
 // The paper's dense 8-bit bottle table at 56^3 is 17.5 MB; the goal is at
 // most 1/16 of it (1.09 MB) for the bottle at 56.
+// Each 8-bit table up to 60 M values also gets rows at code tolerances 1,
+// 1.5, 2.5 and 8.5 (quantize_channel_predictable, `bake --code-tolerance`):
+// the file, its decode speed, and its codes' largest and mean error against
+// the float table, to set beside near-lossless +-1, +-2 and +-8.
 //
 // Usage: bench_lut [samples-dir] [runs] [--quick] [--no-baselines] [--write DIR]
 //   --quick: no M ~ 20000 table; --no-baselines: lucent only; --write: keep the .tlut files
@@ -95,10 +99,61 @@ double sphere_overlap(const lucent::Vec3& p, const lucent::Vec3& q, double r) {
     return t1 > t0 ? (t1 - t0) * std::sqrt(a) : 0.0;
 }
 
+// The table quantized by quantize_channel_predictable() at one code
+// tolerance: its file, and its codes' error against the float table, in
+// code steps (measured where the floats still exist).
+struct ToleranceRow {
+    double tolerance = 0.0;
+    std::vector<uint8_t> file;
+    double max_error = 0.0, mean_error = 0.0;
+    bool round_trip = false;  // the file decodes to the codes it was made from
+};
+
 struct Table {
     std::string name;
     lucent::LutContent lut;
+    std::vector<ToleranceRow> tolerances;
 };
+
+// 8-bit tables up to 60 M values (the M = 20186 one is left out: three more
+// copies of its codes would need 0.6 GB).
+std::vector<ToleranceRow> tolerance_rows(const lucent::CellsResult& r, const lucent::ChordTable& t, uint32_t bits,
+                                         const std::vector<std::string>& names) {
+    std::vector<ToleranceRow> rows;
+    if (bits != 8 || lucent::packed_count(uint32_t(r.cells.cells.size())) * t.thickness.size() > 60000000) return rows;
+    for (double tolerance : {1.0, 1.5, 2.5, 8.5}) {
+        // make_lut() of a const table would copy its floats; the channels
+        // are quantized from them in place instead.
+        lucent::LutContent lut;
+        lut.bits = bits;
+        lut.grid = r.cells.grid;
+        lut.cells = lucent::lut_cells(r.cells, lucent::Endpoints::surface);
+        for (size_t c = 0; c < t.thickness.size(); ++c)
+            lut.channels.push_back(lucent::quantize_channel_predictable(t.thickness[c], bits, c < names.size() ? names[c] : "",
+                                                                       lut.cells, lut.grid.voxel_size, tolerance));
+        ToleranceRow row;
+        row.tolerance = tolerance;
+        row.file = lucent::encode_lut(lut);
+        uint64_t n = 0;
+        double sum = 0.0;
+        for (size_t c = 0; c < lut.channels.size(); ++c)
+            for (size_t k = 0; k < t.thickness[c].size(); ++k) {
+                const float d = t.thickness[c][k];
+                const double v = d > 0.0f && lut.channels[c].scale > 0.0 ? std::min(255.0, d / lut.channels[c].scale) : 0.0;
+                const double e = std::fabs(lut.channels[c].codes8[k] - v);
+                row.max_error = std::max(row.max_error, e);
+                sum += e;
+                ++n;
+            }
+        row.mean_error = n ? sum / double(n) : 0.0;
+        lucent::Lut back;
+        row.round_trip = lucent::lut_load(row.file.data(), row.file.size(), back) == lucent::LutResult::ok;
+        for (size_t c = 0; c < lut.channels.size() && row.round_trip; ++c)
+            row.round_trip = std::memcmp(back.codes(uint32_t(c)), lut.channels[c].codes8.data(), lut.channels[c].codes8.size()) == 0;
+        rows.push_back(std::move(row));
+    }
+    return rows;
+}
 
 lucent::CellsResult cells_of(const std::string& path, uint32_t n) {
     lucent::CellsJob job;
@@ -121,8 +176,9 @@ Table analytic_cube(const std::string& samples, uint32_t n) {
                 float(lucent::length(lucent::sub(q, p)) - sphere_overlap(p, q, 0.3));
         }
     });
-    Table out{"cube-cavity N=" + std::to_string(n) + " analytic", {}};
+    Table out{"cube-cavity N=" + std::to_string(n) + " analytic", {}, {}};
     out.lut = lucent::make_lut(r.cells, lucent::Endpoints::surface, t, 8, {"cube-material"});
+    out.tolerances = tolerance_rows(r, t, 8, {"cube-material"});
     return out;
 }
 
@@ -138,9 +194,10 @@ std::vector<Table> exact_tables(const std::string& path, const std::string& labe
         const lucent::ChordTable t = lucent::exact_chords(r.solid_ptrs, r.cells, job);
         for (uint32_t bits : {8u, 16u}) {
             if (bits == 16 && !(merge && with_16_bits)) continue;
-            Table tab{label + " N=" + std::to_string(n) + " exact" + (merge ? "" : " 2 media") + (bits == 16 ? " 16-bit" : ""), {}};
-            tab.lut = lucent::make_lut(r.cells, lucent::Endpoints::surface, t, bits,
-                                       merge ? std::vector<std::string>{"all"} : names);
+            Table tab{label + " N=" + std::to_string(n) + " exact" + (merge ? "" : " 2 media") + (bits == 16 ? " 16-bit" : ""), {}, {}};
+            const std::vector<std::string> channel_names = merge ? std::vector<std::string>{"all"} : names;
+            tab.lut = lucent::make_lut(r.cells, lucent::Endpoints::surface, t, bits, channel_names);
+            tab.tolerances = tolerance_rows(r, t, bits, channel_names);
             out.push_back(std::move(tab));
         }
     }
@@ -267,8 +324,10 @@ void run(const Table& t, int runs) {
                 raw_bytes / median(zdec) / 1e6);
     std::printf("  %-20s %8.3f %10.3f %10.2f %12.0f\n", "libdeflate 12", dbpv, dbytes / 1e6, denc,
                 raw_bytes / median(ddec) / 1e6);
-    // Near-lossless (decoded codes within delta of the table).
-    for (uint32_t delta : {1u, 2u}) {
+    // Near-lossless (decoded codes within delta of the table, so within
+    // delta + 1/2 of the thickness: delta 1, 2 and 8 against the code
+    // tolerances 1.5, 2.5 and 8.5 below).
+    for (uint32_t delta : {1u, 2u, 8u}) {
         const std::vector<uint8_t> nl = lucent::encode_lut(t.lut, lucent::LutCodec::prans32, delta);
         std::vector<double> nd;
         uint32_t worst = 0;
@@ -289,6 +348,24 @@ void run(const Table& t, int runs) {
         std::printf("  %-20s %8.3f %10.3f %10s %12.0f   (file %.3f MB, max code error %u)\n",
                     ("near-lossless +-" + std::to_string(delta)).c_str(), 8.0 * double(nl.size()) / double(values),
                     double(nl.size()) / 1e6, "", raw_bytes / median(nd) / 1e6, double(nl.size()) / 1e6, worst);
+    }
+    // The code tolerance (quantize_channel_predictable): lossless files of
+    // codes within the tolerance of the thickness, the one the predictor
+    // expects; decoded by the lossless path.
+    for (const ToleranceRow& row : t.tolerances) {
+        std::vector<double> nd;
+        for (int k = 0; k < runs && row.round_trip; ++k) {
+            lucent::Lut lut;
+            t0 = Clock::now();
+            if (lucent::lut_load(row.file.data(), row.file.size(), lut) != lucent::LutResult::ok) break;
+            nd.push_back(seconds_since(t0));
+        }
+        char label[48];
+        std::snprintf(label, sizeof label, "code tolerance %.1f", row.tolerance);
+        std::printf("  %-20s %8.3f %10.3f %10s %12.0f   (max code error %.3f, mean %.3f%s)\n", label,
+                    8.0 * double(row.file.size()) / double(values), double(row.file.size()) / 1e6, "",
+                    nd.empty() ? 0.0 : raw_bytes / median(nd) / 1e6, row.max_error, row.mean_error,
+                    row.round_trip ? "" : "; ROUND TRIP FAILED");
     }
     if (z_interleaved)
         std::printf("  channels together vs apart (zstd -19): interleaved %.3f MB, one after another %.3f MB, each alone %.3f MB; "

@@ -316,6 +316,28 @@ TEST_CASE("lucent bake -r writes a report, the same bytes for any thread count, 
     CHECK(run_cli("export '" + work + "-missing.tlut' --lut-exr '" + exr + "'").exit_code == 2);
 }
 
+TEST_CASE("lucent bake --code-tolerance: a smaller lossless file, its error within the stated bound", "[cli]") {
+    const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-code-tolerance";
+    const std::string nearest = work + "-nearest.tlut", shaped = work + "-3.tlut", report = work + ".json";
+    for (const std::string& f : {nearest, shaped, report}) std::remove(f.c_str());
+    const std::string bake = "bake '" + samples + "cube-cavity.glb' --resolution 14 ";
+    REQUIRE(run_cli(bake + "-o '" + nearest + "'").exit_code == 0);
+    REQUIRE(run_cli(bake + "-o '" + shaped + "' --code-tolerance 3 -r '" + report + "'").exit_code == 0);
+    CHECK(slurp(shaped).size() < slurp(nearest).size());
+    const Run v = run_cli("validate '" + shaped + "'");
+    CHECK(v.exit_code == 0);
+    const nlohmann::json j = nlohmann::json::parse(slurp(report));
+    CHECK(j["code_tolerance"].get<double>() == 3.0);
+    const auto& acc = j["accuracy"]["channels"][0];
+    CHECK(acc["quantization_bound"].get<double>() == Approx(6.0 * acc["half_code_step"].get<double>()));
+    CHECK(acc["max_abs_error"].get<double>() <= acc["quantization_bound"].get<double>() * 1.0001 + 1e-6);
+    CHECK(acc["max_abs_error"].get<double>() > acc["half_code_step"].get<double>());  // it does trade accuracy
+    for (const char* bad : {"0.3", "256", "two", "nan", ""})
+        CHECK(run_cli(bake + "-o x.tlut --code-tolerance '" + bad + "'").exit_code == 1);
+    CHECK(run_cli(bake + "-o x.tlut --code-tolerance 2 --near-lossless 1").exit_code == 1);
+    CHECK(run_cli(bake + "-o x.tlut --code-tolerance 2 --codec raw").exit_code == 1);
+}
+
 TEST_CASE("lucent bake writes baked glTF that validate, inspect and export read", "[cli]") {
     const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-baked";
     const std::string glb = work + ".glb", gltf = work + ".gltf", sidecar = work + "-table.tlut", exr = work + ".exr";

@@ -12,6 +12,7 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -521,6 +522,100 @@ TEST_CASE("near-lossless prans: every code within the stated error, smaller, det
     const LutContent c = make_content(10, 1, 8, 0);
     CHECK_THROWS_AS(encode_lut(c, LutCodec::raw, 1), Error);
     CHECK_THROWS_AS(encode_lut(c, LutCodec::prans, 16), Error);
+}
+
+namespace {
+
+// Thickness values for make_content()'s cells: the distance field of the
+// codes there, in mesh units, with a fraction of a code of noise (so the
+// nearest codes are not already the predicted ones), and the values a
+// bake can hand over at the extremes (NaN, infinity, negatives, -0, tiny).
+std::vector<float> smooth_thickness(const LutContent& c, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> noise(0.0f, 0.4f);
+    const uint32_t m = uint32_t(c.cells.size());
+    std::vector<float> d(packed_count(m));
+    for (uint32_t j = 0; j < m; ++j)
+        for (uint32_t i = 0; i <= j; ++i) {
+            double s = 0.0;
+            for (size_t a = 0; a < 3; ++a) s += std::pow(double(c.cells[i].voxel[a]) - c.cells[j].voxel[a], 2);
+            d[packed_index(i, j)] = i == j ? 0.0f : float(std::sqrt(s) * 0.05) * (1.0f + 0.01f * noise(rng));
+        }
+    const float specials[] = {NAN, -1.0f, -0.0f, 1e-30f, 0.0f};
+    for (size_t k = 0; k < 5; ++k) d[packed_index(uint32_t(k), uint32_t(m - 1 - k))] = specials[k];
+    return d;
+}
+
+}  // namespace
+
+TEST_CASE("quantize_channel_predictable: every code within the tolerance, smaller files, lossless decode, any thread count",
+          "[lut]") {
+    // 1500 cells, 1.1 M entries: the columns run in the encoder's eight
+    // blocks, in parallel.
+    LutContent c = make_content(1500, 1, 8, 0, 5);
+    const uint32_t m = uint32_t(c.cells.size());
+    const std::vector<float> d = smooth_thickness(c, 3);
+    for (uint32_t bits : {8u, 16u}) {
+        const double max_code = double((1u << bits) - 1);
+        const LutChannel nearest = quantize_channel(d, bits, "n");
+        c.bits = bits;
+        size_t last = 0;
+        for (double tolerance : {0.5, 1.0, 2.5, 8.5}) {
+            CAPTURE(bits, tolerance);
+            const LutChannel ch = quantize_channel_predictable(d, bits, "p", c.cells, c.grid.voxel_size, tolerance);
+            CHECK(ch.scale == nearest.scale);
+            CHECK(ch.name == "p");
+            auto code = [&](const LutChannel& x, size_t k) { return bits == 8 ? double(x.codes8[k]) : double(x.codes16[k]); };
+            size_t outside = 0, moved = 0, diagonal = 0;
+            for (size_t k = 0; k < d.size(); ++k) {
+                const double v = d[k] > 0.0f ? std::min(max_code, double(d[k]) / ch.scale) : 0.0;
+                outside += std::abs(code(ch, k) - v) > tolerance * (1.0 + 1e-12);
+                moved += code(ch, k) != code(nearest, k);
+            }
+            for (uint32_t j = 0; j < m; ++j) diagonal += code(ch, packed_index(j, j)) != 0.0;
+            CHECK(outside == 0);
+            CHECK(diagonal == 0);
+            if (tolerance == 0.5) CHECK(moved == 0);  // quantize_channel's codes, halves up
+            else CHECK(moved > 0);
+            // NaN and negatives read as 0, and stay within the tolerance of it.
+            CHECK(code(ch, packed_index(0, m - 1)) <= tolerance);
+            CHECK(code(ch, packed_index(1, m - 2)) <= tolerance);
+            // The file is a lossless one of these codes, smaller as the
+            // tolerance grows.
+            LutContent shaped = c;
+            shaped.channels.assign(1, ch);
+            const std::vector<uint8_t> file = encode_lut(shaped);
+            Lut lut;
+            REQUIRE(lut_load(file.data(), file.size(), lut) == LutResult::ok);
+            require_same(shaped, lut);
+            if (last) CHECK(file.size() < last);
+            last = file.size();
+            // The same codes on one thread.
+            tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+            const LutChannel serial = quantize_channel_predictable(d, bits, "p", c.cells, c.grid.voxel_size, tolerance);
+            CHECK(serial.codes8 == ch.codes8);
+            CHECK(serial.codes16 == ch.codes16);
+        }
+    }
+    // An infinite thickness is the largest code, as quantize_channel has it.
+    {
+        std::vector<float> inf = d;
+        inf[packed_index(3, m - 2)] = INFINITY;
+        const LutChannel ch = quantize_channel_predictable(inf, 8, "i", c.cells, c.grid.voxel_size, 2.0);
+        const LutChannel ref = quantize_channel(inf, 8, "i");
+        CHECK(ch.scale == ref.scale);
+        CHECK(ch.codes8[packed_index(3, m - 2)] >= 253);
+    }
+    // An all-zero table stays zero.
+    const LutChannel zero = quantize_channel_predictable(std::vector<float>(d.size(), 0.0f), 8, "z", c.cells, c.grid.voxel_size, 3.0);
+    CHECK(zero.scale == 0.0);
+    CHECK(std::all_of(zero.codes8.begin(), zero.codes8.end(), [](uint8_t v) { return v == 0; }));
+    // Usage errors: tolerances outside 0.5..255 or not a number, bits, sizes.
+    for (double bad : {0.49, 0.0, -1.0, 255.5, double(NAN), double(INFINITY)})
+        CHECK_THROWS_AS(quantize_channel_predictable(d, 8, "x", c.cells, c.grid.voxel_size, bad), Error);
+    CHECK_THROWS_AS(quantize_channel_predictable(d, 12, "x", c.cells, c.grid.voxel_size, 1.0), Error);
+    CHECK_THROWS_AS(quantize_channel_predictable(std::vector<float>(d.begin(), d.end() - 1), 8, "x", c.cells, c.grid.voxel_size, 1.0),
+                    Error);
 }
 
 TEST_CASE("the decoder's length codes equal the integer definition at the format's extremes", "[lut][extremes]") {

@@ -31,7 +31,8 @@ namespace {
 // The stored table against the CGAL reference engine on a fixed sample of
 // chords: what the bake's choices (engine, resolution, bits) cost in
 // accuracy, in mesh units, as the report states it.
-nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints, bool merged, const LutContent& lut) {
+nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints, bool merged, const LutContent& lut,
+                                       double code_tolerance) {
     const ReferenceChordTracer reference(r.solid_ptrs, chord_surface_tolerance(r.cells.grid));
     const auto& cells = r.cells.cells;
     const size_t m = cells.size(), channels = lut.channels.size();
@@ -57,7 +58,8 @@ nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints
                        {"chords", samples},
                        {"mean_abs_error", samples ? sum[c] / double(samples) : 0.0},
                        {"max_abs_error", worst[c]},
-                       {"half_code_step", 0.5 * lut.channels[c].scale}});
+                       {"half_code_step", 0.5 * lut.channels[c].scale},
+                       {"quantization_bound", code_tolerance * lut.channels[c].scale}});
     return out;
 }
 
@@ -170,6 +172,18 @@ int run_bake(const Args& args) {
     const LutCodec codec = codec_arg == "raw" ? LutCodec::raw : codec_arg == "prans" ? LutCodec::prans : LutCodec::prans32;
     const uint32_t near = args.has("near-lossless") ? parse_uint("near-lossless", args.get("near-lossless"), 0, lut_max_code_error) : 0;
     if (near > 0 && codec == LutCodec::raw) throw Error(Status::usage, "--near-lossless needs --codec prans32 or prans");
+    double code_tolerance = 0.5;
+    if (args.has("code-tolerance")) {
+        const std::string text = args.get("code-tolerance");
+        char* end = nullptr;
+        code_tolerance = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0' || !(code_tolerance >= 0.5) || !(code_tolerance <= lut_max_code_tolerance))
+            throw Error(Status::usage, "--code-tolerance takes code steps from 0.5 to 255 (0.5: the nearest code), not '" + text + "'");
+        if (code_tolerance > 0.5 && codec == LutCodec::raw)
+            throw Error(Status::usage, "--code-tolerance only shrinks prans32 or prans tables; --codec raw would store every byte");
+        if (code_tolerance > 0.5 && near > 0)
+            throw Error(Status::usage, "--code-tolerance and --near-lossless are two ways to trade accuracy for size: give one");
+    }
 
     const std::string report_path = args.get("report", "");
     CellsJob job = cells_job_from(args);
@@ -226,11 +240,11 @@ int run_bake(const Args& args) {
         } else {
             for (const Solid& s : r.solids) names.push_back(s.name);
         }
-        LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names);
+        LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names, code_tolerance);
         // The stored table's error against the reference, on the full table
         // (a reduced table's zeroed pairs are not errors).
         nlohmann::ordered_json accuracy;
-        if (!report_path.empty()) accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut);
+        if (!report_path.empty()) accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut, code_tolerance);
         nlohmann::ordered_json reduction;
         // --scene-lights: the scene's directional lights in this mesh's space,
         // once per instance (a vector maps through the inverse linear part).
@@ -339,6 +353,7 @@ int run_bake(const Args& args) {
         j["bits"] = bits;
         j["codec"] = codec_arg;
         j["near_lossless"] = near;
+        j["code_tolerance"] = code_tolerance;
         if (!max_error_report.is_null()) j["max_error"] = max_error_report;
         // One mesh: its fields at the top. Several: one entry each in "tables".
         if (mesh_reports.size() == 1) {
@@ -391,6 +406,7 @@ const Command bake_command = {
         {"media", 0, "MODE", "separate (one channel per medium, default) or merged (one channel)"},
         {"codec", 0, "NAME", "prans32 (default: lossless, 32 rANS states), prans (8 states, for readers that predate codec 2) or raw"},
         {"near-lossless", 0, "E", "prans32/prans within E codes of the quantized table (0..15, default 0: lossless)"},
+        {"code-tolerance", 0, "T", "each code within T code steps of the exact thickness, the one the codec predicts (0.5..255, default 0.5: the nearest code); smaller files that decode at lossless speed"},
         {"max-error", 0, "E", "choose resolution and bits: the smallest whose mean error (DESIGN.md's metric) is at most E, in voxels (0.5), diagonal fraction (0.002d) or transmittance (0.01t); --resolution is then the largest tried (default 256)"},
         {"light-dir", 0, "X,Y,Z", "lights fixed relative to the object, towards the light in mesh space (repeatable): keep only the pairs they use (a reduced table, much smaller; other lights read 0)", true},
         {"scene-lights", 0, "", "like --light-dir, for each KHR_lights_punctual directional light the input places (per instance of the mesh)"},

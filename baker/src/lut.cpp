@@ -144,6 +144,19 @@ struct LengthModel {
     }
 };
 
+// The blocks of columns a channel's sequential passes run in, in parallel:
+// bounds[b] is block b's first column and the last entry is m. A channel
+// of 2^20 entries or more (when split) is cut in 8 blocks of about equal
+// entries, else it is one block; the cut depends on m alone, so what the
+// blocks compute does not depend on the thread count.
+std::vector<uint32_t> column_blocks(uint32_t m, bool split) {
+    const uint32_t blocks = split && packed_count(m) >= (uint64_t(1) << 20) ? 8 : 1;
+    std::vector<uint32_t> bounds(blocks + 1, m);
+    for (uint32_t b = 0; b < blocks; ++b)
+        bounds[b] = uint32_t(std::min<double>(m, std::floor(double(m) * std::sqrt(double(b) / blocks))));
+    return bounds;
+}
+
 // Bits appended first bit first (bit 0 of byte 0 first), whole bytes
 // stored as they fill.
 struct BitWriter {
@@ -239,10 +252,8 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     // number is fixed, so the bytes do not depend on the threads either).
     // Near-lossless, each column reads the reconstruction of the one
     // before: one block.
-    const uint32_t blocks = max_error == 0 && entries >= (uint64_t(1) << 20) ? 8 : 1;
-    std::vector<uint32_t> bounds(blocks + 1, m);
-    for (uint32_t b = 0; b < blocks; ++b)
-        bounds[b] = uint32_t(std::min<double>(m, std::floor(double(m) * std::sqrt(double(b) / blocks))));
+    const std::vector<uint32_t> bounds = column_blocks(m, max_error == 0);
+    const uint32_t blocks = uint32_t(bounds.size() - 1);
     std::vector<Part> parts(blocks);
     tbb::parallel_for(uint32_t(0), blocks, [&](uint32_t b) {
         std::vector<int32_t> prev(m + 1, 0);
@@ -318,6 +329,50 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
     return out;
 }
 
+// Rewrites nearest codes (quantize_channel's, of `thickness` at `scale`)
+// to the codes quantize_channel_predictable() promises, in the codec's
+// order (column j, then row i), predicting each from the codes already
+// chosen exactly as prans_encode_codes() will (length codes by mul and
+// shift, then the plane), and keeping the prediction when it lies within
+// `tolerance` of d / scale, else the nearer end of that range. A column
+// reads the one before it, so the columns run in the encoder's fixed
+// blocks, each starting from its first column's nearest codes, which it
+// leaves as they are: blocks in parallel, the same codes for any thread
+// count. Diagonal entries keep their codes (0: a chord from a cell to
+// itself has no length).
+template <class T>
+void shape_codes(T* codes, const float* thickness, double scale, const std::vector<uint8_t>& cells, uint32_t bits,
+                 uint32_t mul, uint32_t shift, double tolerance) {
+    using namespace lut_detail;
+    const uint32_t m = uint32_t(cells.size() / 12);
+    const double max_code = double((1u << bits) - 1);
+    const LengthModel model(cells, bits, mul, shift);
+    const std::vector<uint32_t> bounds = column_blocks(m, true);
+    tbb::parallel_for(uint32_t(0), uint32_t(bounds.size() - 1), [&](uint32_t b) {
+        const uint32_t first = bounds[b], last = bounds[b + 1];
+        if (first >= last) return;
+        std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0), len(m + 1);
+        model.deficits(first, codes, len.data(), prev.data());
+        for (uint32_t j = first + 1; j < last; ++j) {
+            const uint64_t column = packed_count(j);
+            model.column(j, len.data());
+            for (uint32_t i = 0; i < j; ++i) {
+                const float d = thickness[column + i];
+                // d as quantize_channel reads it, in code steps.
+                const double v = d > 0.0f ? std::min(max_code, double(d) / scale) : 0.0;
+                const double lo = std::max(0.0, std::ceil(v - tolerance));
+                const double hi = std::min(max_code, std::floor(v + tolerance));
+                const double want = double(len[i] - prans_predict(cur.data(), prev.data(), i, j));
+                const int32_t code = int32_t(std::clamp(want, lo, hi));
+                codes[column + i] = T(code);
+                cur[i] = len[i] - code;
+            }
+            cur[j] = len[j] - int32_t(codes[column + j]);
+            std::swap(prev, cur);
+        }
+    });
+}
+
 }  // namespace
 
 std::vector<LutCellRecord> lut_cells(const Cells& cells, Endpoints endpoints) {
@@ -387,22 +442,25 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
 }
 
 LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
-                    const std::vector<std::string>& names) {
+                    const std::vector<std::string>& names, double code_tolerance) {
     LutContent lut;
     lut.bits = bits;
     lut.endpoints = endpoints;
     lut.grid = cells.grid;
     lut.cells = lut_cells(cells, endpoints);
     for (size_t c = 0; c < table.thickness.size(); ++c) {
-        lut.channels.push_back(quantize_channel(table.thickness[c], bits, c < names.size() ? names[c] : ""));
+        const std::string name = c < names.size() ? names[c] : "";
+        lut.channels.push_back(code_tolerance == 0.5 ? quantize_channel(table.thickness[c], bits, name)
+                                                     : quantize_channel_predictable(table.thickness[c], bits, name, lut.cells,
+                                                                                    lut.grid.voxel_size, code_tolerance));
         std::vector<float>().swap(table.thickness[c]);
     }
     return lut;
 }
 
 LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
-                    const std::vector<std::string>& names) {
-    return make_lut(cells, endpoints, ChordTable(table), bits, names);
+                    const std::vector<std::string>& names, double code_tolerance) {
+    return make_lut(cells, endpoints, ChordTable(table), bits, names, code_tolerance);
 }
 
 // Estimated bits of a lossless PRANS channel (token entropy per context
@@ -436,6 +494,34 @@ double estimate_bits(const T* codes, const std::vector<uint8_t>& cells, uint32_t
             if (const uint64_t k = counts[size_t(c) * prans_tokens + t]) total -= double(k) * std::log2(double(k) / double(n));
     }
     return total;
+}
+
+LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uint32_t bits, const std::string& name,
+                                        const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance) {
+    if (!(tolerance >= 0.5) || !(tolerance <= lut_max_code_tolerance))
+        throw Error(Status::usage, "the code tolerance must be from 0.5 to 255 code steps");
+    if (cells.size() > lut_max_cells || thickness.size() != packed_count(uint32_t(cells.size())))
+        throw Error(Status::usage, "a table of " + std::to_string(thickness.size()) + " values for " + std::to_string(cells.size()) +
+                                       " cells (it needs M (M + 1) / 2)");
+    LutChannel ch = quantize_channel(thickness, bits, name);
+    if (tolerance == 0.5 || !(ch.scale > 0.0)) return ch;
+    const std::vector<uint8_t> records = cell_records(cells);
+    uint32_t mul, shift;
+    length_factor(voxel_size, ch.scale, mul, shift);
+    // The predictor prans_encode() would pick for the nearest codes; the
+    // codes are then shaped for it (and it keeps picking it).
+    const uint32_t m = uint32_t(cells.size());
+    const uint32_t stride = m < 2048 ? 1 : 8;
+    if (mul != 0) {
+        const bool plain = bits == 8 ? estimate_bits(ch.codes8.data(), records, 8, 0, 0, stride) <
+                                           estimate_bits(ch.codes8.data(), records, 8, mul, shift, stride)
+                                     : estimate_bits(ch.codes16.data(), records, 16, 0, 0, stride) <
+                                           estimate_bits(ch.codes16.data(), records, 16, mul, shift, stride);
+        if (plain) mul = shift = 0;
+    }
+    if (bits == 8) shape_codes(ch.codes8.data(), thickness.data(), ch.scale, records, 8, mul, shift, tolerance);
+    else shape_codes(ch.codes16.data(), thickness.data(), ch.scale, records, 16, mul, shift, tolerance);
+    return ch;
 }
 
 std::vector<uint8_t> prans_encode(const LutContent& lut, size_t channel, uint32_t max_error, LutCodec codec) {

@@ -68,13 +68,34 @@ std::vector<LutCellRecord> lut_cells(const Cells& cells, Endpoints endpoints);
 // halves up, clamped to [0, 2^bits - 1]; negative and NaN values give 0.
 LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, const std::string& name);
 
-// A complete content from the stages' results: channel c named names[c].
+// The same scale, but each code any integer within `tolerance` code steps
+// of d / scale (as quantize_channel reads d: NaN and negatives are 0,
+// values past the largest code are the largest code): the one the PRANS
+// predictor (format/SPEC.md 5.4.1 and 5.4.2, run over the codes chosen
+// before it) expects where that is in reach, else the nearer end of the
+// reach. More residuals are then zero, so the lossless codec stores fewer
+// bits, and the file is an ordinary lossless one: readers decode it at
+// lossless speed and need not know. The error of a code against the
+// thickness grows from half a code step to `tolerance` steps (within
+// binary64 rounding). tolerance 0.5 gives quantize_channel's codes (the
+// nearest, halves up). cells are the table's cells in ID order (the
+// predictor's positions) and voxel_size the grid's. The codes do not
+// depend on the thread count. Throws Error(Status::usage) for bits other
+// than 8 or 16, a tolerance below 0.5 or above lut_max_code_tolerance or
+// not a number, or a thickness count other than packed_count(cells).
+constexpr double lut_max_code_tolerance = 255.0;
+LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uint32_t bits, const std::string& name,
+                                        const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance);
+
+// A complete content from the stages' results: channel c named names[c],
+// quantized by quantize_channel, or by quantize_channel_predictable when
+// code_tolerance is above 0.5.
 LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
-                    const std::vector<std::string>& names);
+                    const std::vector<std::string>& names, double code_tolerance = 0.5);
 // The same, consuming the table: each float channel is released once it is
 // quantized, so the peak is the float table plus one channel of codes.
 LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
-                    const std::vector<std::string>& names);
+                    const std::vector<std::string>& names, double code_tolerance = 0.5);
 
 // The .tlut bytes. max_error > 0 (prans and prans32 only, at most
 // lut_max_code_error) is the near-lossless mode: every decoded code is

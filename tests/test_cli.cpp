@@ -447,6 +447,21 @@ TEST_CASE("lucent study writes one CSV row and one JSON row per configuration", 
     CHECK(sj["skipped"][0]["resolution"] == 112);
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --bits 12").exit_code == 1);
     CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --thickness fuzzy").exit_code == 1);
+    // --code-tolerances: a row per tolerance, each a smaller table than the
+    // nearest codes' and at least its error; a curve of its own in the charts.
+    const std::string tol = dir + "-tolerances";
+    REQUIRE(run_cli("study '" + samples + "cube-cavity.glb' --out '" + tol +
+                    "' --resolutions 12 --bits 8 --endpoints surface --thickness exact --lights 2 --code-tolerances 0.5,3")
+                .exit_code == 0);
+    const nlohmann::json tj = nlohmann::json::parse(slurp(tol + "/study.json"));
+    REQUIRE(tj["rows"].size() == 2);
+    CHECK(tj["rows"][0]["code_tolerance"].get<double>() == 0.5);
+    CHECK(tj["rows"][1]["code_tolerance"].get<double>() == 3.0);
+    CHECK(tj["rows"][1]["lut_bytes"].get<size_t>() < tj["rows"][0]["lut_bytes"].get<size_t>());
+    CHECK(tj["rows"][1]["lut"]["voxels"]["mean"].get<double>() >= tj["rows"][0]["lut"]["voxels"]["mean"].get<double>() * 0.999);
+    CHECK(slurp(tol + "/error-vs-bytes.png").size() > 1000);
+    for (const char* bad : {"0.4", "300", "x", "1,,2"})
+        CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --code-tolerances '" + bad + "'").exit_code == 1);
 }
 
 TEST_CASE("lucent bake --max-error picks the smallest table that meets the error and reports it", "[cli]") {

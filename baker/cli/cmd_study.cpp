@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -63,6 +64,15 @@ void write_study_plots(const nlohmann::ordered_json& study, const std::string& d
     const nlohmann::ordered_json& rows = study.at("rows");
     std::string input = study.value("input", std::string());
     input = input.substr(input.find_last_of('/') + 1);
+    // Rows from --code-tolerances above 0.5 (a study.json without the field
+    // has none) get curves of their own, lighter than their mode's.
+    auto tolerance_of = [](const nlohmann::ordered_json& row) {
+        return row.contains("code_tolerance") && row.at("code_tolerance").is_number() ? row.at("code_tolerance").get<double>() : 0.5;
+    };
+    std::vector<double> tolerances{0.5};
+    for (const auto& row : rows)
+        if (std::find(tolerances.begin(), tolerances.end(), tolerance_of(row)) == tolerances.end()) tolerances.push_back(tolerance_of(row));
+    std::sort(tolerances.begin() + 1, tolerances.end());
     for (const char* x_axis : {"bytes", "time"}) {
         Chart chart;
         const bool bytes = std::string(x_axis) == "bytes";
@@ -71,17 +81,28 @@ void write_study_plots(const nlohmann::ordered_json& study, const std::string& d
         chart.y_label = "mean abs error / bbox diagonal";
         std::vector<double> tsm;
         for (const Mode& mode : modes)
-            for (uint32_t bits : {8u, 16u}) {
+            for (uint32_t bits : {8u, 16u})
+            for (size_t k = 0; k < tolerances.size(); ++k) {
+                const double tolerance = tolerances[k];
                 ChartSeries s;
                 s.name = std::string(mode.thickness) + " " + mode.endpoints + " " + std::to_string(bits) + "-bit";
-                const bool paper = std::string(mode.thickness) == "voxel" && std::string(mode.endpoints) == "center" && bits == 8;
-                const bool lucent_default = std::string(mode.thickness) == "exact" && std::string(mode.endpoints) == "surface" && bits == 8;
+                const bool paper =
+                    std::string(mode.thickness) == "voxel" && std::string(mode.endpoints) == "center" && bits == 8 && k == 0;
+                const bool lucent_default =
+                    std::string(mode.thickness) == "exact" && std::string(mode.endpoints) == "surface" && bits == 8 && k == 0;
                 if (paper) s.name += " (paper)";
                 if (lucent_default) s.name += " (default)";
-                s.colour = mode.colour;
+                char tolerance_text[40];
+                std::snprintf(tolerance_text, sizeof tolerance_text, ", tolerance %g", tolerance);
+                if (k > 0) s.name += tolerance_text;
+                // Lighter towards white, the more the tolerance.
+                const float lighten = k == 0 ? 0.0f : std::min(0.75f, 0.2f + 0.15f * float(k));
+                for (size_t c = 0; c < 3; ++c) s.colour[c] = mode.colour[c] + (1.0f - mode.colour[c]) * lighten;
                 s.dashed = bits == 16;
                 for (const auto& row : rows) {
-                    if (row.at("thickness") != mode.thickness || row.at("endpoints") != mode.endpoints || row.at("bits") != bits) continue;
+                    if (row.at("thickness") != mode.thickness || row.at("endpoints") != mode.endpoints || row.at("bits") != bits ||
+                        tolerance_of(row) != tolerance)
+                        continue;
                     const ChartPoint p{number(bytes ? row.at("lut_bytes") : row.at("bake_seconds")),
                                        number(row.at("lut").at("diagonal").at("mean"))};
                     s.points.push_back(p);
@@ -121,6 +142,14 @@ int run_study(const Args& args) {
     const auto bits_list = split_list("bits", args.get("bits", "8,16"), {"8", "16"});
     const auto endpoints_list = split_list("endpoints", args.get("endpoints", "surface,center"), {"surface", "center"});
     const auto thickness_list = split_list("thickness", args.get("thickness", "exact,voxel"), {"exact", "voxel"});
+    std::vector<double> tolerance_list;
+    for (const std::string& t : split_list("code-tolerances", args.get("code-tolerances", "0.5"), {})) {
+        char* end = nullptr;
+        const double v = std::strtod(t.c_str(), &end);
+        if (t.empty() || *end != '\0' || !(v >= 0.5) || !(v <= lut_max_code_tolerance))
+            throw Error(Status::usage, "--code-tolerances takes code steps from 0.5 to 255, not '" + t + "'");
+        tolerance_list.push_back(v);
+    }
     AccuracyJob accuracy_job;
     accuracy_job.light_directions = args.has("lights") ? parse_uint("lights", args.get("lights"), 1, 4096) : 16;
     const auto threads = thread_limit_from(args);
@@ -133,7 +162,7 @@ int run_study(const Args& args) {
         "resolution,cells,thickness,endpoints,bits,paper_config,bake_seconds,peak_rss_mib,lut_bytes,bits_per_value,"
         "lut_mean_voxels,lut_p95_voxels,lut_max_voxels,lut_mean_diagonal,lut_max_diagonal,lut_mean_transmittance,"
         "lut_max_transmittance,tsm_mean_voxels,tsm_p95_voxels,tsm_max_voxels,tsm_mean_diagonal,tsm_mean_transmittance,"
-        "tsm_max_transmittance,samples\n";
+        "tsm_max_transmittance,samples,code_tolerance\n";
     // Written after every configuration (and the charts after every
     // resolution), so that a study stopped part-way keeps what it measured.
     auto save = [&](bool charts = true) {
@@ -177,20 +206,21 @@ int run_study(const Args& args) {
                 t0 = std::chrono::steady_clock::now();
                 const ChordTable table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, cj) : voxel_chords(r.voxels, r.cells, cj);
                 const double chords_seconds = seconds_since(t0);
-                for (const std::string& bits_name : bits_list) {
+                for (const std::string& bits_name : bits_list)
+                for (const double tolerance : tolerance_list) {
                     const uint32_t bits = bits_name == "8" ? 8 : 16;
                     t0 = std::chrono::steady_clock::now();
-                    const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, cj.endpoints, table, bits, names));
+                    const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, cj.endpoints, table, bits, names, tolerance));
                     const double lut_seconds = seconds_since(t0);
                     Lut lut;
                     if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a studied table does not decode");
                     const AccuracyReport a = measure_accuracy(r, lut, accuracy_job);
                     const double seconds = cells_seconds + chords_seconds + lut_seconds;
                     const uint64_t values = packed_count(lut.cell_count()) * lut.channel_count();
-                    const bool paper = thickness == "voxel" && ep_name == "center" && bits == 8;
+                    const bool paper = thickness == "voxel" && ep_name == "center" && bits == 8 && tolerance == 0.5;
                     nlohmann::ordered_json row = {
                         {"resolution", n}, {"cells", lut.cell_count()}, {"thickness", thickness}, {"endpoints", ep_name},
-                        {"bits", bits}, {"paper_config", paper}, {"bake_seconds", seconds}, {"peak_rss_mib", peak_rss_mib()},
+                        {"bits", bits}, {"code_tolerance", tolerance}, {"paper_config", paper}, {"bake_seconds", seconds}, {"peak_rss_mib", peak_rss_mib()},
                         {"lut_bytes", bytes.size()}, {"bits_per_value", 8.0 * double(bytes.size()) / double(values)},
                         {"samples", a.samples},
                         {"lut", {{"voxels", stats_json(a.lut.voxels)}, {"diagonal", stats_json(a.lut.diagonal)},
@@ -200,17 +230,19 @@ int run_study(const Args& args) {
                     rows.push_back(row);
                     char line[1024];
                     std::snprintf(line, sizeof line,
-                                  "%u,%u,%s,%s,%u,%d,%.4f,%.1f,%zu,%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu\n",
+                                  "%u,%u,%s,%s,%u,%d,%.4f,%.1f,%zu,%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu,%g\n",
                                   n, lut.cell_count(), thickness.c_str(), ep_name.c_str(), bits, paper ? 1 : 0, seconds, peak_rss_mib(),
                                   bytes.size(), 8.0 * double(bytes.size()) / double(values), a.lut.voxels.mean, a.lut.voxels.p95,
                                   a.lut.voxels.max, a.lut.diagonal.mean, a.lut.diagonal.max, a.lut.transmittance.mean,
                                   a.lut.transmittance.max, a.tsm.voxels.mean, a.tsm.voxels.p95, a.tsm.voxels.max, a.tsm.diagonal.mean,
-                                  a.tsm.transmittance.mean, a.tsm.transmittance.max, a.samples);
+                                  a.tsm.transmittance.mean, a.tsm.transmittance.max, a.samples, tolerance);
                     csv += line;
                     save(false);
-                    std::printf("N %3u %-5s %-7s %2u bits: %8.2f s, %10zu bytes, lut error mean %.4f max %.4f voxels (tsm %.4f)%s\n", n,
-                                thickness.c_str(), ep_name.c_str(), bits, seconds, bytes.size(), a.lut.voxels.mean, a.lut.voxels.max,
-                                a.tsm.voxels.mean, paper ? "  [paper]" : "");
+                    char tolerance_text[32] = "";
+                    if (tolerance != 0.5) std::snprintf(tolerance_text, sizeof tolerance_text, " tolerance %g", tolerance);
+                    std::printf("N %3u %-5s %-7s %2u bits%s: %8.2f s, %10zu bytes, lut error mean %.4f max %.4f voxels (tsm %.4f)%s\n", n,
+                                thickness.c_str(), ep_name.c_str(), bits, tolerance_text, seconds, bytes.size(), a.lut.voxels.mean,
+                                a.lut.voxels.max, a.tsm.voxels.mean, paper ? "  [paper]" : "");
                     std::fflush(stdout);
                 }
             }
@@ -228,7 +260,7 @@ const Command study_command = {
     "study",
     "measure the speed/accuracy trade of resolution, bits, endpoints and thickness",
     "IN [--out DIR] [--resolutions 16,24,...] [--bits 8,16] [--endpoints surface,center]\n"
-    "       [--thickness exact,voxel] [--lights N]\n"
+    "       [--thickness exact,voxel] [--code-tolerances 0.5,...] [--lights N]\n"
     "       lucent study --plot-from STUDY.json [--out DIR]",
     "Bakes IN for every combination of the knobs and measures each table by the\n"
     "error metric of ../shared/DESIGN.md section 4: over N light directions and\n"
@@ -249,6 +281,7 @@ const Command study_command = {
         {"bits", 0, "LIST", "code bits (default 8,16)"},
         {"endpoints", 0, "LIST", "surface and/or center (default both)"},
         {"thickness", 0, "LIST", "exact and/or voxel (default both)"},
+        {"code-tolerances", 0, "LIST", "code tolerances as in 'bake --code-tolerance' (default 0.5: the nearest code); each above 0.5 adds a curve to the charts"},
         {"lights", 0, "N", "light directions of the metric (default 16)"},
         {"plot-from", 0, "STUDY.json", "only redraw the charts of an earlier study"},
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},

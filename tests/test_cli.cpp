@@ -336,6 +336,23 @@ TEST_CASE("lucent bake --code-tolerance: a smaller lossless file, its error with
         CHECK(run_cli(bake + "-o x.tlut --code-tolerance '" + bad + "'").exit_code == 1);
     CHECK(run_cli(bake + "-o x.tlut --code-tolerance 2 --near-lossless 1").exit_code == 1);
     CHECK(run_cli(bake + "-o x.tlut --code-tolerance 2 --codec raw").exit_code == 1);
+    for (const char* bad : {" 2", "0x1p1", "2e0", "+2", "."})
+        CHECK(run_cli(bake + "-o x.tlut --code-tolerance '" + bad + "'").exit_code == 1);
+    // --near-lossless: the report's accuracy is the decoded codes', within
+    // E + 1/2 steps.
+    REQUIRE(run_cli(bake + "-o '" + shaped + "' --near-lossless 4 -r '" + report + "'").exit_code == 0);
+    const nlohmann::json nl = nlohmann::json::parse(slurp(report));
+    const auto& nacc = nl["accuracy"]["channels"][0];
+    CHECK(nacc["quantization_bound"].get<double>() == Approx(9.0 * nacc["half_code_step"].get<double>()));
+    CHECK(nacc["max_abs_error"].get<double>() <= nacc["quantization_bound"].get<double>() * 1.0001 + 1e-6);
+    CHECK(nacc["max_abs_error"].get<double>() > nacc["half_code_step"].get<double>() * 1.0001 + 1e-6);
+    // --max-error measures its candidates with the tolerance they are written with.
+    const std::string me = "bake '" + samples + "cube-cavity.glb' -o '" + shaped + "' --resolution 16 --max-error 0.01 -r '" + report + "'";
+    REQUIRE(run_cli(me).exit_code == 0);
+    const double plain_error = nlohmann::json::parse(slurp(report))["max_error"]["tried"][0]["mean_error"].get<double>();
+    REQUIRE(run_cli(me + " --code-tolerance 8.5").exit_code == 0);
+    const double shaped_error = nlohmann::json::parse(slurp(report))["max_error"]["tried"][0]["mean_error"].get<double>();
+    CHECK(shaped_error > plain_error * 1.05);
 }
 
 TEST_CASE("lucent bake writes baked glTF that validate, inspect and export read", "[cli]") {

@@ -548,7 +548,7 @@ std::vector<float> smooth_thickness(const LutContent& c, uint32_t seed) {
 
 }  // namespace
 
-TEST_CASE("quantize_channel_predictable: every code within the tolerance, smaller files, lossless decode, any thread count",
+TEST_CASE("quantize_channel_predictable: every code within the tolerance and the predicted one where it can be, lossless decode, any thread count",
           "[lut]") {
     // 1500 cells, 1.1 M entries: the columns run in the encoder's eight
     // blocks, in parallel.
@@ -559,7 +559,6 @@ TEST_CASE("quantize_channel_predictable: every code within the tolerance, smalle
         const double max_code = double((1u << bits) - 1);
         const LutChannel nearest = quantize_channel(d, bits, "n");
         c.bits = bits;
-        size_t last = 0;
         for (double tolerance : {0.5, 1.0, 2.5, 8.5}) {
             CAPTURE(bits, tolerance);
             const LutChannel ch = quantize_channel_predictable(d, bits, "p", c.cells, c.grid.voxel_size, tolerance);
@@ -580,16 +579,53 @@ TEST_CASE("quantize_channel_predictable: every code within the tolerance, smalle
             // NaN and negatives read as 0, and stay within the tolerance of it.
             CHECK(code(ch, packed_index(0, m - 1)) <= tolerance);
             CHECK(code(ch, packed_index(1, m - 2)) <= tolerance);
-            // The file is a lossless one of these codes, smaller as the
-            // tolerance grows.
+            // The file is a lossless one of these codes.
             LutContent shaped = c;
             shaped.channels.assign(1, ch);
             const std::vector<uint8_t> file = encode_lut(shaped);
             Lut lut;
             REQUIRE(lut_load(file.data(), file.size(), lut) == LutResult::ok);
             require_same(shaped, lut);
-            if (last) CHECK(file.size() < last);
-            last = file.size();
+            if (tolerance > 0.5) {
+                // The codes follow the predictor the file uses: wherever its
+                // prediction (SPEC.md 5.4.1-5.4.2 over the stored codes) is
+                // within reach, the code is the prediction, but for the first
+                // column of each of the encoder's blocks, which keeps the
+                // nearest codes.
+                const std::vector<uint8_t> data = prans_encode(shaped, 0);
+                const lut_detail::PransParams prm = lut_detail::prans_params(data.data(), lut_codec_prans32);
+                std::vector<std::array<int64_t, 3>> position(m);
+                for (uint32_t i = 0; i < m; ++i)
+                    for (size_t a = 0; a < 3; ++a)
+                        position[i][a] = (int64_t(c.cells[i].voxel[a]) << 8) + (c.cells[i].offset[a] >> 8);
+                std::vector<int32_t> prev(m + 1, 0), cur(m + 1, 0);
+                uint64_t reach = 0, hit = 0;
+                for (uint32_t j = 0; j < m; ++j) {
+                    for (uint32_t i = 0; i <= j; ++i) {
+                        const size_t k = packed_index(i, j);
+                        const int32_t len = int32_t(
+                            lut_detail::prans_length_code(position[i], position[j], prm.length_mul, prm.length_shift, uint32_t(max_code)));
+                        const int32_t want = len - lut_detail::prans_predict(cur.data(), prev.data(), i, j);
+                        const double v = d[k] > 0.0f ? std::min(max_code, double(d[k]) / ch.scale) : 0.0;
+                        if (i < j && want >= std::ceil(v - tolerance) && want <= std::floor(v + tolerance)) {
+                            ++reach;
+                            hit += code(ch, k) == want;
+                        }
+                        cur[i] = len - int32_t(code(ch, k));
+                    }
+                    std::swap(prev, cur);
+                }
+                CHECK(double(hit) >= 0.99 * double(reach));
+                // On this smooth table the prediction is mostly in reach and
+                // the file smaller than the nearest codes' (not a guarantee:
+                // on other tables a tolerance can cost a few bytes).
+                if (bits == 8) {
+                    CHECK(double(reach) >= 0.5 * double(d.size()));
+                    LutContent plain = c;
+                    plain.channels.assign(1, nearest);
+                    CHECK(double(file.size()) <= (tolerance >= 2.5 ? 0.9 : 0.98) * double(encode_lut(plain).size()));
+                }
+            }
             // The same codes on one thread.
             tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
             const LutChannel serial = quantize_channel_predictable(d, bits, "p", c.cells, c.grid.voxel_size, tolerance);

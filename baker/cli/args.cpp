@@ -2,6 +2,8 @@
 
 #include "lucent/baker/error.hpp"
 
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 namespace lucent::cli {
@@ -72,6 +74,28 @@ uint32_t parse_uint(const std::string& name, const std::string& value, uint32_t 
         throw Error(Status::usage, "--" + name + " must be an integer in [" + std::to_string(lo) + ", " +
                                        std::to_string(hi) + "], not '" + value + "'");
     return uint32_t(v);
+}
+
+namespace {
+std::string shortest(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", v);
+    return text;
+}
+}  // namespace
+
+double parse_decimal(const std::string& name, const std::string& value, double lo, double hi) {
+    bool ok = !value.empty() && value.size() <= 32 && value != ".";
+    size_t dots = 0;
+    for (char c : value) {
+        dots += c == '.';
+        ok = ok && ((c >= '0' && c <= '9') || c == '.') && dots <= 1;
+    }
+    const double v = ok ? std::strtod(value.c_str(), nullptr) : 0.0;
+    if (!ok || !(v >= lo) || !(v <= hi))
+        throw Error(Status::usage, "--" + name + " must be a decimal number in [" + shortest(lo) + ", " + shortest(hi) +
+                                       "], not '" + value + "'");
+    return v;
 }
 
 std::string command_help(const Command& cmd) {

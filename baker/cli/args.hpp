@@ -42,6 +42,9 @@ Args parse_args(const Command& cmd, int argc, char** argv, int first);
 
 // The value of option `name` as an integer in [lo, hi], or Error(Status::usage).
 uint32_t parse_uint(const std::string& name, const std::string& value, uint32_t lo, uint32_t hi);
+// A plain decimal number (digits with at most one '.', no sign, exponent or
+// spaces) in [lo, hi], else Error(Status::usage) naming --name.
+double parse_decimal(const std::string& name, const std::string& value, double lo, double hi);
 
 // The --help text of a command.
 std::string command_help(const Command& cmd);

@@ -31,8 +31,12 @@ namespace {
 // The stored table against the CGAL reference engine on a fixed sample of
 // chords: what the bake's choices (engine, resolution, bits) cost in
 // accuracy, in mesh units, as the report states it.
+// The codes compared are code_of(c, i, j), the stored table's (after
+// --near-lossless, the decoder's); quantization_bound is the largest error
+// the quantization and the codec allow, in mesh units: `bound` code steps.
+template <class CodeOf>
 nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints, bool merged, const LutContent& lut,
-                                       double code_tolerance) {
+                                       const CodeOf& code_of, double bound) {
     const ReferenceChordTracer reference(r.solid_ptrs, chord_surface_tolerance(r.cells.grid));
     const auto& cells = r.cells.cells;
     const size_t m = cells.size(), channels = lut.channels.size();
@@ -43,11 +47,8 @@ nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints
     for (size_t k = 0; k < samples; ++k) {
         const uint32_t i = uint32_t(rng() % m), j = uint32_t(rng() % m);
         reference.thickness(cells[i].endpoint(endpoints), cells[j].endpoint(endpoints), merged, want.data());
-        const uint64_t index = packed_index(i, j);
         for (size_t c = 0; c < channels; ++c) {
-            const LutChannel& ch = lut.channels[c];
-            const double code = lut.bits == 8 ? ch.codes8[index] : ch.codes16[index];
-            const double e = std::fabs(code * ch.scale - want[c]);
+            const double e = std::fabs(double(code_of(c, i, j)) * lut.channels[c].scale - want[c]);
             sum[c] += e;
             worst[c] = std::max(worst[c], e);
         }
@@ -59,7 +60,7 @@ nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints
                        {"mean_abs_error", samples ? sum[c] / double(samples) : 0.0},
                        {"max_abs_error", worst[c]},
                        {"half_code_step", 0.5 * lut.channels[c].scale},
-                       {"quantization_bound", code_tolerance * lut.channels[c].scale}});
+                       {"quantization_bound", bound * lut.channels[c].scale}});
     return out;
 }
 
@@ -104,7 +105,7 @@ struct ErrorChoice {
 // to vertices), which are not the table's cell pairs. Without a candidate
 // meeting it, the last one tried (the largest, 16 bits).
 ErrorChoice choose_for_error(const Scene& scene, CellsJob job, const ChordsJob& chords_job, bool exact, const ErrorTarget& target,
-                             uint32_t largest) {
+                             uint32_t largest, double code_tolerance) {
     ErrorChoice choice;
     for (uint32_t n : {16u, 24u, 32u, 48u, 64u, 96u, 128u, 192u, 256u}) {
         if (n > largest) break;
@@ -121,7 +122,9 @@ ErrorChoice choose_for_error(const Scene& scene, CellsJob job, const ChordsJob& 
         accuracy.sigma = media_sigma(scene, r);
         if (chords_job.merge_media) accuracy.sigma.resize(1);
         for (uint32_t bits : {8u, 16u}) {
-            const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, chords_job.endpoints, table, bits, names));
+            // The candidate as it would be written (its code tolerance, if
+            // any, in code steps of these bits).
+            const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, chords_job.endpoints, table, bits, names, code_tolerance));
             Lut lut;
             if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a candidate table does not decode");
             const double e = target.of(measure_accuracy(r, lut, accuracy));
@@ -174,11 +177,7 @@ int run_bake(const Args& args) {
     if (near > 0 && codec == LutCodec::raw) throw Error(Status::usage, "--near-lossless needs --codec prans32 or prans");
     double code_tolerance = 0.5;
     if (args.has("code-tolerance")) {
-        const std::string text = args.get("code-tolerance");
-        char* end = nullptr;
-        code_tolerance = std::strtod(text.c_str(), &end);
-        if (text.empty() || *end != '\0' || !(code_tolerance >= 0.5) || !(code_tolerance <= lut_max_code_tolerance))
-            throw Error(Status::usage, "--code-tolerance takes code steps from 0.5 to 255 (0.5: the nearest code), not '" + text + "'");
+        code_tolerance = parse_decimal("code-tolerance", args.get("code-tolerance"), 0.5, lut_max_code_tolerance);
         if (code_tolerance > 0.5 && codec == LutCodec::raw)
             throw Error(Status::usage, "--code-tolerance only shrinks prans32 or prans tables; --codec raw would store every byte");
         if (code_tolerance > 0.5 && near > 0)
@@ -204,7 +203,7 @@ int run_bake(const Args& args) {
         // With --max-error, --resolution bounds the search (its cost).
         const uint32_t largest = args.has("resolution") ? job.resolution : 256;
         timer.stage("max-error");
-        const ErrorChoice choice = choose_for_error(scene, job, chords_job, thickness == "exact", target, largest);
+        const ErrorChoice choice = choose_for_error(scene, job, chords_job, thickness == "exact", target, largest, code_tolerance);
         if (choice.resolution == 0) throw Error(Status::usage, "--max-error: --resolution must allow at least 16");
         job.resolution = choice.resolution;
         bits = choice.bits;
@@ -244,7 +243,29 @@ int run_bake(const Args& args) {
         // The stored table's error against the reference, on the full table
         // (a reduced table's zeroed pairs are not errors).
         nlohmann::ordered_json accuracy;
-        if (!report_path.empty()) accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut, code_tolerance);
+        // With a report and --near-lossless, the full table is encoded here
+        // and decoded, so that the accuracy is the decoder's codes' (and the
+        // bytes serve again below).
+        std::vector<uint8_t> full_bytes;
+        if (!report_path.empty()) {
+            if (near > 0) {
+                full_bytes = encode_lut(lut, codec, near);
+                Lut decoded;
+                if (lut_load(full_bytes.data(), full_bytes.size(), decoded) != LutResult::ok)
+                    throw Error(Status::runtime, "the near-lossless table does not decode");
+                accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut,
+                                           [&](size_t c, uint32_t i, uint32_t j) { return decoded.code(i, j, uint32_t(c)); },
+                                           double(near) + 0.5);
+            } else {
+                accuracy = accuracy_sample(
+                    r, chords_job.endpoints, chords_job.merge_media, lut,
+                    [&](size_t c, uint32_t i, uint32_t j) {
+                        const uint64_t k = packed_index(i, j);
+                        return lut.bits == 8 ? uint32_t(lut.channels[c].codes8[k]) : uint32_t(lut.channels[c].codes16[k]);
+                    },
+                    code_tolerance);
+            }
+        }
         nlohmann::ordered_json reduction;
         // --scene-lights: the scene's directional lights in this mesh's space,
         // once per instance (a vector maps through the inverse linear part).
@@ -267,23 +288,27 @@ int run_bake(const Args& args) {
             if (mesh_lights.directions.size() == lights.directions.size())
                 throw Error(Status::usage, "--scene-lights: mesh " + std::to_string(r.mesh) + " has no instance in the scene");
         }
+        if (!mesh_lights.directions.empty() && code_tolerance > 0.5)
+            std::fprintf(stderr, "lucent: warning: --code-tolerance shapes the whole table before the reduction to lights; the pairs "
+                                 "kept carry its error, but where few are kept it saves little or nothing (docs/lut-codec.md)\n");
         if (!mesh_lights.directions.empty() && codec == LutCodec::raw)
             std::fprintf(stderr, "lucent: warning: a reduced table only shrinks with the prans codec; --codec raw keeps every byte\n");
         if (!mesh_lights.directions.empty()) {
             timer.stage("reduce");
             // The full table's size, for the report only (an extra encode).
-            const uint64_t full_bytes =
-                report_path.empty() ? 0 : encode_lut(lut, codec, near).size();
+            if (!report_path.empty() && full_bytes.empty()) full_bytes = encode_lut(lut, codec, near);
             const LightReduction red = reduce_to_lights(r, mesh_lights, lut);
             reduction = {{"light_directions", mesh_lights.directions.size()}, {"cone_degrees", mesh_lights.cone_degrees},
                          {"directions_sampled", red.directions}, {"pairs", red.pairs}, {"pairs_kept", red.pairs_kept},
-                         {"full_file_bytes", full_bytes}};
+                         {"full_file_bytes", full_bytes.size()}};
             std::printf("%s: reduced to %zu light direction(s) (%zu sampled): %llu of %llu pairs kept (%.2f%%)\n", out.c_str(),
                         mesh_lights.directions.size(), red.directions, static_cast<unsigned long long>(red.pairs_kept),
                         static_cast<unsigned long long>(red.pairs), red.pairs ? 100.0 * double(red.pairs_kept) / double(red.pairs) : 0.0);
             timer.stage("encode");
         }
-        std::vector<uint8_t> bytes = encode_lut(lut, codec, near);
+        // Unreduced, the table encoded for the accuracy is the one to write.
+        std::vector<uint8_t> bytes = !full_bytes.empty() && mesh_lights.directions.empty() ? std::move(full_bytes)
+                                                                                            : encode_lut(lut, codec, near);
         const uint64_t values = packed_count(uint32_t(lut.cells.size())) * lut.channels.size();
         std::printf("%s: mesh %d, %zu cells, %zu channel(s), %u bits, LUT %llu bytes (%.3f bits per value)\n", out.c_str(),
                     r.mesh, lut.cells.size(), lut.channels.size(), bits, static_cast<unsigned long long>(bytes.size()),

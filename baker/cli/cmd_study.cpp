@@ -143,13 +143,8 @@ int run_study(const Args& args) {
     const auto endpoints_list = split_list("endpoints", args.get("endpoints", "surface,center"), {"surface", "center"});
     const auto thickness_list = split_list("thickness", args.get("thickness", "exact,voxel"), {"exact", "voxel"});
     std::vector<double> tolerance_list;
-    for (const std::string& t : split_list("code-tolerances", args.get("code-tolerances", "0.5"), {})) {
-        char* end = nullptr;
-        const double v = std::strtod(t.c_str(), &end);
-        if (t.empty() || *end != '\0' || !(v >= 0.5) || !(v <= lut_max_code_tolerance))
-            throw Error(Status::usage, "--code-tolerances takes code steps from 0.5 to 255, not '" + t + "'");
-        tolerance_list.push_back(v);
-    }
+    for (const std::string& t : split_list("code-tolerances", args.get("code-tolerances", "0.5"), {}))
+        tolerance_list.push_back(parse_decimal("code-tolerances", t, 0.5, lut_max_code_tolerance));
     AccuracyJob accuracy_job;
     accuracy_job.light_directions = args.has("lights") ? parse_uint("lights", args.get("lights"), 1, 4096) : 16;
     const auto threads = thread_limit_from(args);

@@ -500,7 +500,9 @@ LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uin
                                         const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance) {
     if (!(tolerance >= 0.5) || !(tolerance <= lut_max_code_tolerance))
         throw Error(Status::usage, "the code tolerance must be from 0.5 to 255 code steps");
-    if (cells.size() > lut_max_cells || thickness.size() != packed_count(uint32_t(cells.size())))
+    if (cells.size() > lut_max_cells)
+        throw Error(Status::usage, std::to_string(cells.size()) + " cells do not fit a .tlut (at most 65535)");
+    if (thickness.size() != packed_count(uint32_t(cells.size())))
         throw Error(Status::usage, "a table of " + std::to_string(thickness.size()) + " values for " + std::to_string(cells.size()) +
                                        " cells (it needs M (M + 1) / 2)");
     LutChannel ch = quantize_channel(thickness, bits, name);

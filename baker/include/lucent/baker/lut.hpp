@@ -73,9 +73,12 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
 // values past the largest code are the largest code): the one the PRANS
 // predictor (format/SPEC.md 5.4.1 and 5.4.2, run over the codes chosen
 // before it) expects where that is in reach, else the nearer end of the
-// reach. More residuals are then zero, so the lossless codec stores fewer
-// bits, and the file is an ordinary lossless one: readers decode it at
-// lossless speed and need not know. The error of a code against the
+// reach; the diagonal, and on channels of 2^20 entries or more the first
+// column of each of the encoder's blocks, keep the nearest code. More
+// residuals are then zero, so the lossless codec usually stores fewer bits
+// (not always: the size does not fall steadily with the tolerance), and
+// the file is an ordinary lossless one: readers decode it at lossless
+// speed and need not know. The error of a code against the
 // thickness grows from half a code step to `tolerance` steps (within
 // binary64 rounding). tolerance 0.5 gives quantize_channel's codes (the
 // nearest, halves up). cells are the table's cells in ID order (the

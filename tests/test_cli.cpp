@@ -353,6 +353,17 @@ TEST_CASE("lucent bake --code-tolerance: a smaller lossless file, its error with
     REQUIRE(run_cli(me + " --code-tolerance 8.5").exit_code == 0);
     const double shaped_error = nlohmann::json::parse(slurp(report))["max_error"]["tried"][0]["mean_error"].get<double>();
     CHECK(shaped_error > plain_error * 1.05);
+    // With fixed lights the table is reduced first: the accuracy is the kept
+    // pairs', and there is no full table to size.
+    REQUIRE(run_cli(bake + "-o '" + shaped + "' --code-tolerance 2.5 --light-dir 0,0.3,-1 -r '" + report + "'").exit_code == 0);
+    const nlohmann::json lj = nlohmann::json::parse(slurp(report));
+    CHECK(lj["reduced_for_lights"]["full_file_bytes"].is_null());
+    CHECK(lj["reduced_for_lights"]["pairs_kept"].get<uint64_t>() > 0);
+    const auto& lacc = lj["accuracy"]["channels"][0];
+    CHECK(lacc["pairs"] == "kept for the lights");
+    CHECK(lacc["chords"].get<int>() == 256);
+    CHECK(lacc["max_abs_error"].get<double>() <= lacc["quantization_bound"].get<double>() * 1.0001 + 1e-6);
+    CHECK(run_cli("validate '" + shaped + "'").exit_code == 0);
 }
 
 TEST_CASE("lucent bake writes baked glTF that validate, inspect and export read", "[cli]") {

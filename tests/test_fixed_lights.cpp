@@ -193,3 +193,47 @@ TEST_CASE("Fixed lights: bad directions and cones are refused, and a broken LIGH
     CHECK(lut_load(bytes.data(), bytes.size(), lut) == LutResult::ok);  // an optional section: readers may skip it
     CHECK_THROWS_AS(read_lut_lights(bytes.data(), bytes.size()), Error);
 }
+
+TEST_CASE("light_pairs is what reduce_to_lights keeps, and a table reduced before its code tolerance keeps the dropped pairs at 0",
+          "[fixed_lights]") {
+    CellsJob job;
+    job.resolution = 24;
+    const CellsResult cells = run_to_cells(make_sample("torus"), job);
+    const ChordsJob cj;
+    const ChordTable table = exact_chords(cells.solid_ptrs, cells.cells, cj);
+    const std::vector<std::string> names{"torus"};
+    const LutContent full = make_lut(cells.cells, cj.endpoints, table, 8, names);
+    FixedLights lights;
+    lights.directions = {{0.0, 0.3, -1.0}};
+    const LightPairs pairs = light_pairs(cells, lights, full);
+    LutContent reduced = full;
+    const LightReduction red = reduce_to_lights(cells, lights, reduced);
+    CHECK(red.pairs_kept == pairs.stats.pairs_kept);
+    const uint64_t entries = packed_count(uint32_t(full.cells.size()));
+    uint64_t differ = 0;
+    for (uint64_t k = 0; k < entries; ++k)
+        differ += reduced.channels[0].codes8[k] != (pairs.has(k) ? full.channels[0].codes8[k] : 0);
+    CHECK(differ == 0);
+    CHECK(reduced.lights.directions.size() == recorded_lights(lights).directions.size());
+    // The bake's order with --code-tolerance: the pairs to keep first, then
+    // the codes chosen around the dropped ones, held at 0.
+    const double tolerance = 2.5;
+    const LutContent shaped = make_lut(cells.cells, cj.endpoints, table, 8, names, tolerance, &pairs.kept);
+    CHECK(shaped.channels[0].scale == full.channels[0].scale);
+    // At 0.5, the mask alone: reduce_to_lights' codes.
+    CHECK(make_lut(cells.cells, cj.endpoints, table, 8, names, 0.5, &pairs.kept).channels[0].codes8 == reduced.channels[0].codes8);
+    uint64_t nonzero_dropped = 0, outside = 0;
+    for (uint64_t k = 0; k < entries; ++k) {
+        const double code = shaped.channels[0].codes8[k];
+        if (!pairs.has(k)) {
+            nonzero_dropped += code != 0.0;
+        } else {
+            const float d = table.thickness[0][k];
+            const double v = d > 0.0f ? std::min(255.0, double(d) / shaped.channels[0].scale) : 0.0;
+            outside += std::abs(code - v) > tolerance * (1.0 + 1e-12);
+        }
+    }
+    CHECK(nonzero_dropped == 0);
+    CHECK(outside == 0);
+    CHECK(encode_lut(shaped).size() < encode_lut(reduced).size());
+}

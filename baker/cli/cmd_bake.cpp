@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <random>
 #include <string>
 #include <utility>
@@ -34,18 +35,24 @@ namespace {
 // The codes compared are code_of(c, i, j), the stored table's (after
 // --near-lossless, the decoder's); quantization_bound is the largest error
 // the quantization and the codec allow, in mesh units: `bound` code steps.
+// With `kept`, only pairs it keeps are sampled (a table reduced before its
+// codes were chosen has no full table to measure).
 template <class CodeOf>
 nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints, bool merged, const LutContent& lut,
-                                       const CodeOf& code_of, double bound) {
+                                       const CodeOf& code_of, double bound, const LightPairs* kept) {
     const ReferenceChordTracer reference(r.solid_ptrs, chord_surface_tolerance(r.cells.grid));
     const auto& cells = r.cells.cells;
     const size_t m = cells.size(), channels = lut.channels.size();
     std::mt19937_64 rng(20261214);
-    const size_t samples = m < 2 ? 0 : 256;
+    const size_t wanted = m < 2 ? 0 : 256;
     std::vector<double> want(std::max<size_t>(r.solids.size(), 1));
     std::vector<double> sum(channels, 0.0), worst(channels, 0.0);
-    for (size_t k = 0; k < samples; ++k) {
+    size_t samples = 0;
+    // A reduced table may keep few pairs: at most 2^20 draws.
+    for (size_t draw = 0; samples < wanted && draw < (size_t(1) << 20); ++draw) {
         const uint32_t i = uint32_t(rng() % m), j = uint32_t(rng() % m);
+        if (kept && !kept->has(packed_index(i, j))) continue;
+        ++samples;
         reference.thickness(cells[i].endpoint(endpoints), cells[j].endpoint(endpoints), merged, want.data());
         for (size_t c = 0; c < channels; ++c) {
             const double e = std::fabs(double(code_of(c, i, j)) * lut.channels[c].scale - want[c]);
@@ -57,6 +64,7 @@ nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints
     for (size_t c = 0; c < channels; ++c)
         out.push_back({{"channel", lut.channels[c].name},
                        {"chords", samples},
+                       {"pairs", kept ? "kept for the lights" : "all"},
                        {"mean_abs_error", samples ? sum[c] / double(samples) : 0.0},
                        {"max_abs_error", worst[c]},
                        {"half_code_step", 0.5 * lut.channels[c].scale},
@@ -239,34 +247,6 @@ int run_bake(const Args& args) {
         } else {
             for (const Solid& s : r.solids) names.push_back(s.name);
         }
-        LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names, code_tolerance);
-        // The stored table's error against the reference, on the full table
-        // (a reduced table's zeroed pairs are not errors).
-        nlohmann::ordered_json accuracy;
-        // With a report and --near-lossless, the full table is encoded here
-        // and decoded, so that the accuracy is the decoder's codes' (and the
-        // bytes serve again below).
-        std::vector<uint8_t> full_bytes;
-        if (!report_path.empty()) {
-            if (near > 0) {
-                full_bytes = encode_lut(lut, codec, near);
-                Lut decoded;
-                if (lut_load(full_bytes.data(), full_bytes.size(), decoded) != LutResult::ok)
-                    throw Error(Status::runtime, "the near-lossless table does not decode");
-                accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut,
-                                           [&](size_t c, uint32_t i, uint32_t j) { return decoded.code(i, j, uint32_t(c)); },
-                                           double(near) + 0.5);
-            } else {
-                accuracy = accuracy_sample(
-                    r, chords_job.endpoints, chords_job.merge_media, lut,
-                    [&](size_t c, uint32_t i, uint32_t j) {
-                        const uint64_t k = packed_index(i, j);
-                        return lut.bits == 8 ? uint32_t(lut.channels[c].codes8[k]) : uint32_t(lut.channels[c].codes16[k]);
-                    },
-                    code_tolerance);
-            }
-        }
-        nlohmann::ordered_json reduction;
         // --scene-lights: the scene's directional lights in this mesh's space,
         // once per instance (a vector maps through the inverse linear part).
         FixedLights mesh_lights = lights;
@@ -288,19 +268,68 @@ int run_bake(const Args& args) {
             if (mesh_lights.directions.size() == lights.directions.size())
                 throw Error(Status::usage, "--scene-lights: mesh " + std::to_string(r.mesh) + " has no instance in the scene");
         }
-        if (!mesh_lights.directions.empty() && code_tolerance > 0.5)
-            std::fprintf(stderr, "lucent: warning: --code-tolerance shapes the whole table before the reduction to lights; the pairs "
-                                 "kept carry its error, but where few are kept it saves little or nothing (docs/lut-codec.md)\n");
+        // With a code tolerance the pairs to keep come first: the dropped
+        // ones are 0 when the codes are chosen, so the kept codes are
+        // predicted from what the file holds. (Reduced after quantizing,
+        // the kept codes would have been chosen to match codes that are
+        // then zeroed.) The scale stays the whole table's, as without.
+        std::unique_ptr<LightPairs> reduced_first;
+        if (!mesh_lights.directions.empty() && code_tolerance > 0.5) {
+            timer.stage("reduce");
+            LutContent cells_only;
+            cells_only.endpoints = chords_job.endpoints;
+            cells_only.grid = r.cells.grid;
+            cells_only.cells = lut_cells(r.cells, chords_job.endpoints);
+            reduced_first = std::make_unique<LightPairs>(light_pairs(r, mesh_lights, cells_only));
+            timer.stage("lut");
+        }
+        LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names, code_tolerance,
+                                  reduced_first ? &reduced_first->kept : nullptr);
+        // The stored table's error against the reference, on the full table
+        // (a reduced table's zeroed pairs are not errors).
+        nlohmann::ordered_json accuracy;
+        // With a report and --near-lossless, the full table is encoded here
+        // and decoded, so that the accuracy is the decoder's codes' (and the
+        // bytes serve again below).
+        std::vector<uint8_t> full_bytes;
+        if (!report_path.empty()) {
+            if (near > 0) {
+                full_bytes = encode_lut(lut, codec, near);
+                Lut decoded;
+                if (lut_load(full_bytes.data(), full_bytes.size(), decoded) != LutResult::ok)
+                    throw Error(Status::runtime, "the near-lossless table does not decode");
+                accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut,
+                                           [&](size_t c, uint32_t i, uint32_t j) { return decoded.code(i, j, uint32_t(c)); },
+                                           double(near) + 0.5, reduced_first.get());
+            } else {
+                accuracy = accuracy_sample(
+                    r, chords_job.endpoints, chords_job.merge_media, lut,
+                    [&](size_t c, uint32_t i, uint32_t j) {
+                        const uint64_t k = packed_index(i, j);
+                        return lut.bits == 8 ? uint32_t(lut.channels[c].codes8[k]) : uint32_t(lut.channels[c].codes16[k]);
+                    },
+                    code_tolerance, reduced_first.get());
+            }
+        }
+        nlohmann::ordered_json reduction;
         if (!mesh_lights.directions.empty() && codec == LutCodec::raw)
             std::fprintf(stderr, "lucent: warning: a reduced table only shrinks with the prans codec; --codec raw keeps every byte\n");
         if (!mesh_lights.directions.empty()) {
-            timer.stage("reduce");
-            // The full table's size, for the report only (an extra encode).
-            if (!report_path.empty() && full_bytes.empty()) full_bytes = encode_lut(lut, codec, near);
-            const LightReduction red = reduce_to_lights(r, mesh_lights, lut);
+            if (!reduced_first) timer.stage("reduce");
+            LightReduction red;
+            nlohmann::ordered_json full_file_bytes;  // null when reduced before the codes were chosen
+            if (reduced_first) {
+                red = reduced_first->stats;
+                lut.lights = recorded_lights(mesh_lights);
+            } else {
+                // The full table's size, for the report only (an extra encode).
+                if (!report_path.empty() && full_bytes.empty()) full_bytes = encode_lut(lut, codec, near);
+                if (!report_path.empty()) full_file_bytes = full_bytes.size();
+                red = reduce_to_lights(r, mesh_lights, lut);
+            }
             reduction = {{"light_directions", mesh_lights.directions.size()}, {"cone_degrees", mesh_lights.cone_degrees},
                          {"directions_sampled", red.directions}, {"pairs", red.pairs}, {"pairs_kept", red.pairs_kept},
-                         {"full_file_bytes", full_bytes.size()}};
+                         {"full_file_bytes", full_file_bytes}};
             std::printf("%s: reduced to %zu light direction(s) (%zu sampled): %llu of %llu pairs kept (%.2f%%)\n", out.c_str(),
                         mesh_lights.directions.size(), red.directions, static_cast<unsigned long long>(red.pairs_kept),
                         static_cast<unsigned long long>(red.pairs), red.pairs ? 100.0 * double(red.pairs_kept) / double(red.pairs) : 0.0);

@@ -69,11 +69,12 @@ std::vector<Vec3> fixed_light_samples(const FixedLights& lights, const Grid& gri
     return out;
 }
 
-LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights, LutContent& content) {
+LightPairs light_pairs(const CellsResult& r, const FixedLights& lights, const LutContent& content) {
     const std::vector<Vec3> samples = fixed_light_samples(lights, r.cells.grid);
     const uint32_t m = uint32_t(r.cells.cells.size());
     if (content.cells.size() != m) throw Error(Status::usage, "reduce_to_lights: the table was not baked from these cells");
-    LightReduction out;
+    LightPairs result;
+    LightReduction& out = result.stats;
     out.directions = samples.size();
     out.pairs = packed_count(m) - m;
 
@@ -144,21 +145,33 @@ LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights,
         }
     });
 
+    for (uint32_t j = 0; j < m; ++j)
+        for (uint32_t i = 0; i < j; ++i) out.pairs_kept += kept(packed_index(i, j));
+    result.kept.resize(keep.size());
+    for (size_t w = 0; w < keep.size(); ++w) result.kept[w] = keep[w].load(std::memory_order_relaxed);
+    return result;
+}
+
+LutLights recorded_lights(const FixedLights& lights) {
+    LutLights out;
+    for (const Vec3& d : lights.directions) {
+        const Vec3 a = normalized(d);
+        out.directions.push_back({a[0], a[1], a[2]});
+    }
+    out.cone_degrees = lights.cone_degrees;
+    return out;
+}
+
+LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights, LutContent& content) {
+    const LightPairs pairs = light_pairs(r, lights, content);
     for (LutChannel& ch : content.channels)
-        for (size_t k = 0; k < size_t(pairs); ++k) {
-            if (kept(k)) continue;
+        for (size_t k = 0; k < size_t(packed_count(uint32_t(content.cells.size()))); ++k) {
+            if (pairs.has(k)) continue;
             if (content.bits == 8) ch.codes8[k] = 0;
             else ch.codes16[k] = 0;
         }
-    for (uint32_t j = 0; j < m; ++j)
-        for (uint32_t i = 0; i < j; ++i) out.pairs_kept += kept(packed_index(i, j));
-    content.lights.directions.clear();
-    for (const Vec3& d : lights.directions) {
-        const Vec3 a = normalized(d);
-        content.lights.directions.push_back({a[0], a[1], a[2]});
-    }
-    content.lights.cone_degrees = lights.cone_degrees;
-    return out;
+    content.lights = recorded_lights(lights);
+    return pairs.stats;
 }
 
 }  // namespace lucent

@@ -339,10 +339,11 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
 // blocks, each starting from its first column's nearest codes, which it
 // leaves as they are: blocks in parallel, the same codes for any thread
 // count. Diagonal entries keep their codes (0: a chord from a cell to
-// itself has no length).
+// itself has no length), entries without material stay 0, and so do the
+// pairs `kept` drops (the caller has zeroed their nearest codes).
 template <class T>
 void shape_codes(T* codes, const float* thickness, double scale, const std::vector<uint8_t>& cells, uint32_t bits,
-                 uint32_t mul, uint32_t shift, double tolerance) {
+                 uint32_t mul, uint32_t shift, double tolerance, const std::vector<uint64_t>* kept) {
     using namespace lut_detail;
     const uint32_t m = uint32_t(cells.size() / 12);
     const double max_code = double((1u << bits) - 1);
@@ -359,9 +360,13 @@ void shape_codes(T* codes, const float* thickness, double scale, const std::vect
             for (uint32_t i = 0; i < j; ++i) {
                 const float d = thickness[column + i];
                 // d as quantize_channel reads it, in code steps.
-                const double v = d > 0.0f ? std::min(max_code, double(d) / scale) : 0.0;
+                const bool dropped = kept && !(((*kept)[size_t((column + i) / 64)] >> ((column + i) % 64)) & 1u);
+                const double v = d > 0.0f && !dropped ? std::min(max_code, double(d) / scale) : 0.0;
+                // No material (d of 0, below or NaN) stays code 0: such a
+                // chord misses the medium; so does a dropped pair, which
+                // must read 0.
                 const double lo = std::max(0.0, std::ceil(v - tolerance));
-                const double hi = std::min(max_code, std::floor(v + tolerance));
+                const double hi = v > 0.0 ? std::min(max_code, std::floor(v + tolerance)) : 0.0;
                 const double want = double(len[i] - prans_predict(cur.data(), prev.data(), i, j));
                 const int32_t code = int32_t(std::clamp(want, lo, hi));
                 codes[column + i] = T(code);
@@ -442,7 +447,7 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
 }
 
 LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
-                    const std::vector<std::string>& names, double code_tolerance) {
+                    const std::vector<std::string>& names, double code_tolerance, const std::vector<uint64_t>* kept) {
     LutContent lut;
     lut.bits = bits;
     lut.endpoints = endpoints;
@@ -450,17 +455,18 @@ LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table,
     lut.cells = lut_cells(cells, endpoints);
     for (size_t c = 0; c < table.thickness.size(); ++c) {
         const std::string name = c < names.size() ? names[c] : "";
-        lut.channels.push_back(code_tolerance == 0.5 ? quantize_channel(table.thickness[c], bits, name)
-                                                     : quantize_channel_predictable(table.thickness[c], bits, name, lut.cells,
-                                                                                    lut.grid.voxel_size, code_tolerance));
+        lut.channels.push_back(code_tolerance == 0.5 && !kept
+                                   ? quantize_channel(table.thickness[c], bits, name)
+                                   : quantize_channel_predictable(table.thickness[c], bits, name, lut.cells, lut.grid.voxel_size,
+                                                                  code_tolerance, kept));
         std::vector<float>().swap(table.thickness[c]);
     }
     return lut;
 }
 
 LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
-                    const std::vector<std::string>& names, double code_tolerance) {
-    return make_lut(cells, endpoints, ChordTable(table), bits, names, code_tolerance);
+                    const std::vector<std::string>& names, double code_tolerance, const std::vector<uint64_t>* kept) {
+    return make_lut(cells, endpoints, ChordTable(table), bits, names, code_tolerance, kept);
 }
 
 // Estimated bits of a lossless PRANS channel (token entropy per context
@@ -497,7 +503,8 @@ double estimate_bits(const T* codes, const std::vector<uint8_t>& cells, uint32_t
 }
 
 LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uint32_t bits, const std::string& name,
-                                        const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance) {
+                                        const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance,
+                                        const std::vector<uint64_t>* kept) {
     if (!(tolerance >= 0.5) || !(tolerance <= lut_max_code_tolerance))
         throw Error(Status::usage, "the code tolerance must be from 0.5 to 255 code steps");
     if (cells.size() > lut_max_cells)
@@ -505,7 +512,15 @@ LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uin
     if (thickness.size() != packed_count(uint32_t(cells.size())))
         throw Error(Status::usage, "a table of " + std::to_string(thickness.size()) + " values for " + std::to_string(cells.size()) +
                                        " cells (it needs M (M + 1) / 2)");
+    if (kept && kept->size() < (thickness.size() + 63) / 64)
+        throw Error(Status::usage, "the kept-pairs mask is shorter than the table");
     LutChannel ch = quantize_channel(thickness, bits, name);
+    if (kept)
+        for (size_t k = 0; k < thickness.size(); ++k) {
+            if (((*kept)[k / 64] >> (k % 64)) & 1u) continue;
+            if (bits == 8) ch.codes8[k] = 0;
+            else ch.codes16[k] = 0;
+        }
     if (tolerance == 0.5 || !(ch.scale > 0.0)) return ch;
     const std::vector<uint8_t> records = cell_records(cells);
     uint32_t mul, shift;
@@ -521,8 +536,8 @@ LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uin
                                            estimate_bits(ch.codes16.data(), records, 16, mul, shift, stride);
         if (plain) mul = shift = 0;
     }
-    if (bits == 8) shape_codes(ch.codes8.data(), thickness.data(), ch.scale, records, 8, mul, shift, tolerance);
-    else shape_codes(ch.codes16.data(), thickness.data(), ch.scale, records, 16, mul, shift, tolerance);
+    if (bits == 8) shape_codes(ch.codes8.data(), thickness.data(), ch.scale, records, 8, mul, shift, tolerance, kept);
+    else shape_codes(ch.codes16.data(), thickness.data(), ch.scale, records, 16, mul, shift, tolerance, kept);
     return ch;
 }
 

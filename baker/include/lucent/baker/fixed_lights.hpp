@@ -50,6 +50,19 @@ struct LightReduction {
 // a cone outside 0..90 degrees.
 std::vector<Vec3> fixed_light_samples(const FixedLights& lights, const Grid& grid);
 
+// The pairs the sampled directions use, for a table of `content`'s cells
+// (its cells, grid and endpoints are read; its channels may be empty):
+// packed index k is kept when bit k % 64 of kept[k / 64] is set.
+struct LightPairs {
+    LightReduction stats;
+    std::vector<uint64_t> kept;
+    bool has(uint64_t k) const { return (kept[size_t(k / 64)] >> (k % 64)) & 1u; }
+};
+LightPairs light_pairs(const CellsResult& cells, const FixedLights& lights, const LutContent& content);
+
+// The lights as a table records them (unit directions, the cone).
+LutLights recorded_lights(const FixedLights& lights);
+
 // Zeroes in every channel of `content` (baked from `cells`) the codes of the
 // pairs no sampled direction uses, and records the lights in
 // content.lights. Deterministic; parallel over directions.

@@ -74,7 +74,8 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
 // predictor (format/SPEC.md 5.4.1 and 5.4.2, run over the codes chosen
 // before it) expects where that is in reach, else the nearer end of the
 // reach; the diagonal, and on channels of 2^20 entries or more the first
-// column of each of the encoder's blocks, keep the nearest code. More
+// column of each of the encoder's blocks, keep the nearest code, and a
+// thickness of 0 (or below, or NaN: no material) stays code 0. More
 // residuals are then zero, so the lossless codec usually stores fewer bits
 // (not always: the size does not fall steadily with the tolerance), and
 // the file is an ordinary lossless one: readers decode it at lossless
@@ -83,22 +84,29 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
 // binary64 rounding). tolerance 0.5 gives quantize_channel's codes (the
 // nearest, halves up). cells are the table's cells in ID order (the
 // predictor's positions) and voxel_size the grid's. The codes do not
-// depend on the thread count. Throws Error(Status::usage) for bits other
-// than 8 or 16, a tolerance below 0.5 or above lut_max_code_tolerance or
-// not a number, or a thickness count other than packed_count(cells).
+// depend on the thread count. With `kept` (a bit per packed index, bit
+// k % 64 of word k / 64: a table reduced to fixed lights, fixed_lights.hpp)
+// the entries without their bit are stored as 0 and the others chosen
+// around them; the scale stays the whole table's. Throws
+// Error(Status::usage) for bits other than 8 or 16, a tolerance below 0.5
+// or above lut_max_code_tolerance or not a number, a thickness count other
+// than packed_count(cells), or a `kept` too short for it.
 constexpr double lut_max_code_tolerance = 255.0;
 LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uint32_t bits, const std::string& name,
-                                        const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance);
+                                        const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance,
+                                        const std::vector<uint64_t>* kept = nullptr);
 
 // A complete content from the stages' results: channel c named names[c],
 // quantized by quantize_channel, or by quantize_channel_predictable when
-// code_tolerance is above 0.5.
+// code_tolerance is above 0.5 (and `kept`, as there, is only for that).
 LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
-                    const std::vector<std::string>& names, double code_tolerance = 0.5);
+                    const std::vector<std::string>& names, double code_tolerance = 0.5,
+                    const std::vector<uint64_t>* kept = nullptr);
 // The same, consuming the table: each float channel is released once it is
 // quantized, so the peak is the float table plus one channel of codes.
 LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
-                    const std::vector<std::string>& names, double code_tolerance = 0.5);
+                    const std::vector<std::string>& names, double code_tolerance = 0.5,
+                    const std::vector<uint64_t>* kept = nullptr);
 
 // The .tlut bytes. max_error > 0 (prans and prans32 only, at most
 // lut_max_code_error) is the near-lossless mode: every decoded code is

@@ -339,8 +339,8 @@ std::vector<uint8_t> prans_encode_codes(const T* codes, const std::vector<uint8_
 // blocks, each starting from its first column's nearest codes, which it
 // leaves as they are: blocks in parallel, the same codes for any thread
 // count. Diagonal entries keep their codes (0: a chord from a cell to
-// itself has no length), entries without material stay 0, and so do the
-// pairs `kept` drops (the caller has zeroed their nearest codes).
+// itself has no length), and so do the pairs `kept` drops (the caller has
+// zeroed their nearest codes).
 template <class T>
 void shape_codes(T* codes, const float* thickness, double scale, const std::vector<uint8_t>& cells, uint32_t bits,
                  uint32_t mul, uint32_t shift, double tolerance, const std::vector<uint64_t>* kept) {
@@ -362,11 +362,11 @@ void shape_codes(T* codes, const float* thickness, double scale, const std::vect
                 // d as quantize_channel reads it, in code steps.
                 const bool dropped = kept && !(((*kept)[size_t((column + i) / 64)] >> ((column + i) % 64)) & 1u);
                 const double v = d > 0.0f && !dropped ? std::min(max_code, double(d) / scale) : 0.0;
-                // No material (d of 0, below or NaN) stays code 0: such a
-                // chord misses the medium; so does a dropped pair, which
-                // must read 0.
+                // A dropped pair must read 0. (A chord without material may
+                // read up to the tolerance, like any other: holding those at
+                // 0 too cost the torus at 60 a third more bytes at 8.5.)
                 const double lo = std::max(0.0, std::ceil(v - tolerance));
-                const double hi = v > 0.0 ? std::min(max_code, std::floor(v + tolerance)) : 0.0;
+                const double hi = dropped ? 0.0 : std::min(max_code, std::floor(v + tolerance));
                 const double want = double(len[i] - prans_predict(cur.data(), prev.data(), i, j));
                 const int32_t code = int32_t(std::clamp(want, lo, hi));
                 codes[column + i] = T(code);

@@ -74,8 +74,8 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
 // predictor (format/SPEC.md 5.4.1 and 5.4.2, run over the codes chosen
 // before it) expects where that is in reach, else the nearer end of the
 // reach; the diagonal, and on channels of 2^20 entries or more the first
-// column of each of the encoder's blocks, keep the nearest code, and a
-// thickness of 0 (or below, or NaN: no material) stays code 0. More
+// column of each of the encoder's blocks, keep the nearest code. A chord
+// without material (d of 0) may read up to the tolerance, like any other. More
 // residuals are then zero, so the lossless codec usually stores fewer bits
 // (not always: the size does not fall steadily with the tolerance), and
 // the file is an ordinary lossless one: readers decode it at lossless

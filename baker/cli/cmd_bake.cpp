@@ -240,7 +240,6 @@ int run_bake(const Args& args) {
             table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, chords_job)
                                          : voxel_chords(r.voxels, r.cells, chords_job);
         }
-        timer.stage("lut");
         std::vector<std::string> names;
         if (chords_job.merge_media) {
             names.push_back("all media");
@@ -281,8 +280,8 @@ int run_bake(const Args& args) {
             cells_only.grid = r.cells.grid;
             cells_only.cells = lut_cells(r.cells, chords_job.endpoints);
             reduced_first = std::make_unique<LightPairs>(light_pairs(r, mesh_lights, cells_only));
-            timer.stage("lut");
         }
+        timer.stage("lut");
         LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names, code_tolerance,
                                   reduced_first ? &reduced_first->kept : nullptr);
         // The stored table's error against the reference, on the full table

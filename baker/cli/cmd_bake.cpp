@@ -285,7 +285,8 @@ int run_bake(const Args& args) {
         LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names, code_tolerance,
                                   reduced_first ? &reduced_first->kept : nullptr);
         // The stored table's error against the reference, on the full table
-        // (a reduced table's zeroed pairs are not errors).
+        // (a reduced table's zeroed pairs are not errors), or on the kept
+        // pairs alone when the table was reduced before its codes were chosen.
         nlohmann::ordered_json accuracy;
         // With a report and --near-lossless, the full table is encoded here
         // and decoded, so that the accuracy is the decoder's codes' (and the

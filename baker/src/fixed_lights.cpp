@@ -72,7 +72,7 @@ std::vector<Vec3> fixed_light_samples(const FixedLights& lights, const Grid& gri
 LightPairs light_pairs(const CellsResult& r, const FixedLights& lights, const LutContent& content) {
     const std::vector<Vec3> samples = fixed_light_samples(lights, r.cells.grid);
     const uint32_t m = uint32_t(r.cells.cells.size());
-    if (content.cells.size() != m) throw Error(Status::usage, "reduce_to_lights: the table was not baked from these cells");
+    if (content.cells.size() != m) throw Error(Status::usage, "fixed lights: the table was not baked from these cells");
     LightPairs result;
     LightReduction& out = result.stats;
     out.directions = samples.size();
@@ -80,7 +80,7 @@ LightPairs light_pairs(const CellsResult& r, const FixedLights& lights, const Lu
 
     // cell_of() as the runtime answers it: a table with these cells and an
     // empty channel (PRANS stores its zeros in a few bytes; decoded, it is
-    // one byte per pair, less than the float table the bake had before).
+    // one byte per pair, less than the float table's four).
     LutContent lookup_content;
     lookup_content.bits = 8;
     lookup_content.endpoints = content.endpoints;
@@ -92,11 +92,11 @@ LightPairs light_pairs(const CellsResult& r, const FixedLights& lights, const Lu
     lookup_content = {};
     Lut lookup;
     if (lut_load(lookup_bytes.data(), lookup_bytes.size(), lookup) != LutResult::ok)
-        throw Error(Status::runtime, "reduce_to_lights: the cell table does not decode");
+        throw Error(Status::runtime, "fixed lights: the cell table does not decode");
 
     double diagonal = 0.0;
     const detail::FirstHit surface = detail::first_hit_of(r.solids, diagonal);
-    if (surface.empty()) throw Error(Status::usage, "reduce_to_lights: no triangles");
+    if (surface.empty()) throw Error(Status::usage, "fixed lights: no triangles");
     const double same_point = 1e-9 * diagonal + 1e-300;
 
     // Exit points: the cells' points, and the vertices that have a cell.

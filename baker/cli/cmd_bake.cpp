@@ -60,6 +60,9 @@ nlohmann::ordered_json accuracy_sample(const CellsResult& r, Endpoints endpoints
             worst[c] = std::max(worst[c], e);
         }
     }
+    if (samples < wanted)
+        std::fprintf(stderr, "lucent: warning: the report's accuracy found only %zu kept pairs in %zu draws (of %zu wanted)\n", samples,
+                     size_t(1) << 20, wanted);
     nlohmann::ordered_json out = nlohmann::ordered_json::array();
     for (size_t c = 0; c < channels; ++c)
         out.push_back({{"channel", lut.channels[c].name},

@@ -306,10 +306,7 @@ static int run_bench(int argc, char** argv) {
         // The voxel engine (--thickness voxel) against the plain DDA on the
         // same table, both on all threads, alternating; after every bake,
         // whose peak RSS the two tables held here would hide.
-        std::vector<uint8_t> bits(r.voxels.grid.voxel_count(), 0);
-        for (size_t s = 0; s < r.voxels.media; ++s)
-            for (size_t v = 0; v < bits.size(); ++v)
-                if (r.voxels.inside[s][v]) bits[v] |= uint8_t(1u << s);
+        const std::vector<uint8_t> bits = lucent::voxel_medium_bits(r.voxels, false);
         std::vector<double> t_voxel, t_plain;
         float largest_difference = 0.0f;
         for (int run = 0; run < runs; ++run) {

@@ -840,10 +840,7 @@ TEST_CASE("voxel chords: the vector walk and the scalar walk and each chord alon
         const auto [wide, scalar] = with_and_without_avx2([&] { return voxel_chords(r.voxels, r.cells, job); });
         CHECK(wide.thickness == scalar.thickness);
 
-        std::vector<uint8_t> bits(r.voxels.grid.voxel_count(), 0);
-        for (size_t s = 0; s < r.voxels.media; ++s)
-            for (size_t v = 0; v < bits.size(); ++v)
-                if (r.voxels.inside[s][v]) bits[v] |= uint8_t(c.merged ? 1u : 1u << s);
+        const std::vector<uint8_t> bits = voxel_medium_bits(r.voxels, c.merged);
         const auto& cells = r.cells.cells;
         size_t differ = 0, nonzero = 0, along_faces = 0;
         for (uint32_t j = 0; j < cells.size(); ++j)

@@ -492,12 +492,8 @@ struct VoxelTableWalk {
     size_t channels = 0;
 
     VoxelTableWalk(const Voxelization& vox, const Cells& cells, const ChordsJob& job) {
-        if (vox.media > 8) throw Error(Status::unsupported, "the voxel engine takes at most 8 media");
         channels = job.merge_media ? 1 : vox.media;
-        bits.assign(vox.grid.voxel_count(), 0);
-        for (size_t s = 0; s < vox.media; ++s)
-            for (size_t v = 0; v < bits.size(); ++v)
-                if (vox.inside[s][v]) bits[v] |= uint8_t(job.merge_media ? 1u : 1u << s);
+        bits = voxel_medium_bits(vox, job.merge_media);
         voxels = make_voxel_bits(vox.grid, bits);
         const uint32_t m = uint32_t(cells.cells.size());
         mesh_points.resize(m);
@@ -548,6 +544,15 @@ void walk_column(const VoxelTableWalk& walk, uint32_t j, uint32_t lanes, ColumnS
 }
 
 }  // namespace
+
+std::vector<uint8_t> voxel_medium_bits(const Voxelization& vox, bool merged) {
+    if (vox.media > 8) throw Error(Status::unsupported, "the voxel engine takes at most 8 media");
+    std::vector<uint8_t> bits(vox.grid.voxel_count(), 0);
+    for (size_t s = 0; s < vox.media; ++s)
+        for (size_t v = 0; v < bits.size(); ++v)
+            if (vox.inside[s][v]) bits[v] |= uint8_t(merged ? 1u : 1u << s);
+    return bits;
+}
 
 double voxel_segment_length(const Grid& grid, const std::vector<uint8_t>& voxel_bits, uint8_t mask, const Vec3& p,
                             const Vec3& q) {

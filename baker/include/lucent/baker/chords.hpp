@@ -54,6 +54,12 @@ struct ChordsJob {
 ChordTable voxel_chords(const Voxelization& vox, const Cells& cells, const ChordsJob& job,
                         uint64_t max_bytes = uint64_t(8) << 30);
 
+// The media's inside bits per voxel (Grid::index order), as voxel_chords
+// walks them: bit m set where medium m's voxel centre is inside, or, merged,
+// bit 0 where any medium's is. Throws Error(Status::unsupported) past 8
+// media.
+std::vector<uint8_t> voxel_medium_bits(const Voxelization& vox, bool merged);
+
 // Length of the segment [p, q] inside the voxels with any bit of `mask` set
 // in voxel_bits (one byte per voxel, Grid::index order), by voxel_chords'
 // scalar walk. p and q are meant to lie in the grid: a point outside starts

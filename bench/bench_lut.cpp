@@ -122,15 +122,7 @@ std::vector<ToleranceRow> tolerance_rows(const lucent::CellsResult& r, const luc
     std::vector<ToleranceRow> rows;
     if (bits != 8 || lucent::packed_count(uint32_t(r.cells.cells.size())) * t.thickness.size() > 60000000) return rows;
     for (double tolerance : {1.0, 1.5, 2.5, 8.5}) {
-        // make_lut() of a const table would copy its floats; the channels
-        // are quantized from them in place instead.
-        lucent::LutContent lut;
-        lut.bits = bits;
-        lut.grid = r.cells.grid;
-        lut.cells = lucent::lut_cells(r.cells, lucent::Endpoints::surface);
-        for (size_t c = 0; c < t.thickness.size(); ++c)
-            lut.channels.push_back(lucent::quantize_channel_predictable(t.thickness[c], bits, c < names.size() ? names[c] : "",
-                                                                       lut.cells, lut.grid.voxel_size, tolerance));
+        const lucent::LutContent lut = lucent::make_lut(r.cells, lucent::Endpoints::surface, t, bits, names, tolerance);
         ToleranceRow row;
         row.tolerance = tolerance;
         row.file = lucent::encode_lut(lut);

@@ -164,12 +164,7 @@ LutLights recorded_lights(const FixedLights& lights) {
 
 LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights, LutContent& content) {
     const LightPairs pairs = light_pairs(r, lights, content);
-    for (LutChannel& ch : content.channels)
-        for (size_t k = 0; k < size_t(packed_count(uint32_t(content.cells.size()))); ++k) {
-            if (pairs.has(k)) continue;
-            if (content.bits == 8) ch.codes8[k] = 0;
-            else ch.codes16[k] = 0;
-        }
+    for (LutChannel& ch : content.channels) drop_pairs(ch, content.bits, pairs.kept);
     content.lights = recorded_lights(lights);
     return pairs.stats;
 }

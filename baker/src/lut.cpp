@@ -360,7 +360,7 @@ void shape_codes(T* codes, const float* thickness, double scale, const std::vect
             for (uint32_t i = 0; i < j; ++i) {
                 const float d = thickness[column + i];
                 // d as quantize_channel reads it, in code steps.
-                const bool dropped = kept && !(((*kept)[size_t((column + i) / 64)] >> ((column + i) % 64)) & 1u);
+                const bool dropped = kept && !pair_kept(*kept, column + i);
                 const double v = d > 0.0f && !dropped ? std::min(max_code, double(d) / scale) : 0.0;
                 // A dropped pair must read 0. (A chord without material may
                 // read up to the tolerance, like any other: holding those at
@@ -446,8 +446,13 @@ LutChannel quantize_channel(const std::vector<float>& thickness, uint32_t bits, 
     return ch;
 }
 
-LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
-                    const std::vector<std::string>& names, double code_tolerance, const std::vector<uint64_t>* kept) {
+// Both make_lut()s: the channels are quantized from the table as it is
+// (quantize_channel reads the floats, it needs no copy); `release`, when
+// set, frees each float channel once its codes exist.
+namespace {
+LutContent make_lut_from(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
+                         const std::vector<std::string>& names, double code_tolerance, const std::vector<uint64_t>* kept,
+                         ChordTable* release) {
     LutContent lut;
     lut.bits = bits;
     lut.endpoints = endpoints;
@@ -459,14 +464,20 @@ LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table,
                                    ? quantize_channel(table.thickness[c], bits, name)
                                    : quantize_channel_predictable(table.thickness[c], bits, name, lut.cells, lut.grid.voxel_size,
                                                                   code_tolerance, kept));
-        std::vector<float>().swap(table.thickness[c]);
+        if (release) std::vector<float>().swap(release->thickness[c]);
     }
     return lut;
+}
+}  // namespace
+
+LutContent make_lut(const Cells& cells, Endpoints endpoints, ChordTable&& table, uint32_t bits,
+                    const std::vector<std::string>& names, double code_tolerance, const std::vector<uint64_t>* kept) {
+    return make_lut_from(cells, endpoints, table, bits, names, code_tolerance, kept, &table);
 }
 
 LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
                     const std::vector<std::string>& names, double code_tolerance, const std::vector<uint64_t>* kept) {
-    return make_lut(cells, endpoints, ChordTable(table), bits, names, code_tolerance, kept);
+    return make_lut_from(cells, endpoints, table, bits, names, code_tolerance, kept, nullptr);
 }
 
 // Estimated bits of a lossless PRANS channel (token entropy per context
@@ -502,6 +513,28 @@ double estimate_bits(const T* codes, const std::vector<uint8_t>& cells, uint32_t
     return total;
 }
 
+namespace {
+// Whether the channel's codes are estimated smaller without the length
+// prediction than with it (mul, shift), over every stride-th column; ties
+// keep the length prediction.
+bool plain_prediction_smaller(const LutChannel& ch, uint32_t bits, const std::vector<uint8_t>& records, uint32_t mul,
+                              uint32_t shift, uint32_t stride) {
+    if (bits == 8)
+        return estimate_bits(ch.codes8.data(), records, 8, 0, 0, stride) < estimate_bits(ch.codes8.data(), records, 8, mul, shift, stride);
+    return estimate_bits(ch.codes16.data(), records, 16, 0, 0, stride) < estimate_bits(ch.codes16.data(), records, 16, mul, shift, stride);
+}
+}  // namespace
+
+void drop_pairs(LutChannel& channel, uint32_t bits, const std::vector<uint64_t>& kept) {
+    const size_t n = bits == 8 ? channel.codes8.size() : channel.codes16.size();
+    if (kept.size() < (n + 63) / 64) throw Error(Status::usage, "the kept-pairs mask is shorter than the table");
+    for (size_t k = 0; k < n; ++k) {
+        if (pair_kept(kept, k)) continue;
+        if (bits == 8) channel.codes8[k] = 0;
+        else channel.codes16[k] = 0;
+    }
+}
+
 LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uint32_t bits, const std::string& name,
                                         const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance,
                                         const std::vector<uint64_t>* kept) {
@@ -512,15 +545,8 @@ LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uin
     if (thickness.size() != packed_count(uint32_t(cells.size())))
         throw Error(Status::usage, "a table of " + std::to_string(thickness.size()) + " values for " + std::to_string(cells.size()) +
                                        " cells (it needs M (M + 1) / 2)");
-    if (kept && kept->size() < (thickness.size() + 63) / 64)
-        throw Error(Status::usage, "the kept-pairs mask is shorter than the table");
     LutChannel ch = quantize_channel(thickness, bits, name);
-    if (kept)
-        for (size_t k = 0; k < thickness.size(); ++k) {
-            if (((*kept)[k / 64] >> (k % 64)) & 1u) continue;
-            if (bits == 8) ch.codes8[k] = 0;
-            else ch.codes16[k] = 0;
-        }
+    if (kept) drop_pairs(ch, bits, *kept);
     if (tolerance == 0.5 || !(ch.scale > 0.0)) return ch;
     const std::vector<uint8_t> records = cell_records(cells);
     uint32_t mul, shift;
@@ -529,13 +555,7 @@ LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uin
     // codes are then shaped for it (and it keeps picking it).
     const uint32_t m = uint32_t(cells.size());
     const uint32_t stride = m < 2048 ? 1 : 8;
-    if (mul != 0) {
-        const bool plain = bits == 8 ? estimate_bits(ch.codes8.data(), records, 8, 0, 0, stride) <
-                                           estimate_bits(ch.codes8.data(), records, 8, mul, shift, stride)
-                                     : estimate_bits(ch.codes16.data(), records, 16, 0, 0, stride) <
-                                           estimate_bits(ch.codes16.data(), records, 16, mul, shift, stride);
-        if (plain) mul = shift = 0;
-    }
+    if (mul != 0 && plain_prediction_smaller(ch, bits, records, mul, shift, stride)) mul = shift = 0;
     if (bits == 8) shape_codes(ch.codes8.data(), thickness.data(), ch.scale, records, 8, mul, shift, tolerance, kept);
     else shape_codes(ch.codes16.data(), thickness.data(), ch.scale, records, 16, mul, shift, tolerance, kept);
     return ch;
@@ -565,11 +585,7 @@ std::vector<uint8_t> prans_encode(const LutContent& lut, size_t channel, uint32_
         std::vector<uint8_t> plain = encode(0, 0);
         return plain.size() < with_length.size() ? plain : with_length;
     }
-    auto estimate = [&](uint32_t mu, uint32_t sh) {
-        return lut.bits == 8 ? estimate_bits(ch.codes8.data(), cells, 8, mu, sh, 8)
-                             : estimate_bits(ch.codes16.data(), cells, 16, mu, sh, 8);
-    };
-    return estimate(0, 0) < estimate(mul, shift) ? encode(0, 0) : encode(mul, shift);
+    return plain_prediction_smaller(ch, lut.bits, cells, mul, shift, 8) ? encode(0, 0) : encode(mul, shift);
 }
 
 std::vector<uint8_t> encode_lut(const LutContent& lut, LutCodec codec, uint32_t max_error) {

@@ -56,7 +56,7 @@ std::vector<Vec3> fixed_light_samples(const FixedLights& lights, const Grid& gri
 struct LightPairs {
     LightReduction stats;
     std::vector<uint64_t> kept;
-    bool has(uint64_t k) const { return (kept[size_t(k / 64)] >> (k % 64)) & 1u; }
+    bool has(uint64_t k) const { return pair_kept(kept, k); }
 };
 LightPairs light_pairs(const CellsResult& cells, const FixedLights& lights, const LutContent& content);
 

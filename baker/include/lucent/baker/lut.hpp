@@ -96,9 +96,17 @@ LutChannel quantize_channel_predictable(const std::vector<float>& thickness, uin
                                         const std::vector<LutCellRecord>& cells, double voxel_size, double tolerance,
                                         const std::vector<uint64_t>* kept = nullptr);
 
+// A mask of kept pairs (a table reduced to fixed lights, fixed_lights.hpp):
+// packed index k is kept when bit k % 64 of word k / 64 is set.
+inline bool pair_kept(const std::vector<uint64_t>& kept, uint64_t k) { return (kept[size_t(k / 64)] >> (k % 64)) & 1u; }
+// Sets to 0 the codes of the pairs that `kept` drops (its size covers the
+// channel's codes).
+void drop_pairs(LutChannel& channel, uint32_t bits, const std::vector<uint64_t>& kept);
+
 // A complete content from the stages' results: channel c named names[c],
 // quantized by quantize_channel, or by quantize_channel_predictable when
-// code_tolerance is above 0.5 (and `kept`, as there, is only for that).
+// code_tolerance is above 0.5 or `kept` is given. It reads the table and
+// copies none of it.
 LutContent make_lut(const Cells& cells, Endpoints endpoints, const ChordTable& table, uint32_t bits,
                     const std::vector<std::string>& names, double code_tolerance = 0.5,
                     const std::vector<uint64_t>* kept = nullptr);

@@ -809,6 +809,37 @@ TEST_CASE("the end clearance of a vertex next to a sliver face is a true lower b
     CHECK(one == plain);
 }
 
+TEST_CASE("a chord ending at a vertex over a triangle in its plane keeps that piece with end clearances", "[chords][extremes]") {
+    // A closed sheet of no volume: one triangle Q B C and its reverse, in the
+    // plane z = 0. Every triangle has Q as a vertex, so no other triangle
+    // bounds Q's clearance; the chord from P, in the same plane, runs over
+    // the sheet from its far edge B C to Q, the last quarter of its length.
+    // Ending the box tests short of that (Ray::t_end) would lose the piece
+    // unless the far edge bounds the clearance too.
+    Solid s;
+    const double k = 1e6;  // lattice steps
+    const Vec3 Q{0, 0, 0}, B{5 * k, -5 * k, 0}, C{5 * k, 5 * k, 0}, P{20 * k, 0, 0};
+    s.points = {Q, B, C};
+    s.triangles = {{0, 1, 2}, {0, 2, 1}};
+    Grid grid;
+    grid.dims = {1, 1, 1};
+    grid.voxel_size = 0.9 * std::ldexp(1.0, 30);
+    grid.origin = {-0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30)};
+    const ChordTracer tracer({&s}, grid);
+    REQUIRE(tracer.surface_tolerance() == 4.0);
+    const std::vector<Vec3> points{Q, P};
+    const std::vector<float> clearance = tracer.end_clearances(points.data(), 2);
+    CAPTURE(clearance[0], clearance[1]);
+    CHECK(double(clearance[0]) <= 0.5 * 5 * k);
+    double plain = -1.0, cleared = -1.0, one = -1.0;
+    tracer.fan(P, points.data(), 1, true, &plain);
+    tracer.fan(P, points.data(), 1, true, &cleared, clearance.data(), clearance[1]);
+    tracer.thickness(P, Q, true, &one);
+    CHECK(std::fabs(plain - 5 * k) <= 8.0);  // over the sheet, within the in-plane tolerance
+    CHECK(cleared == plain);
+    CHECK(one == plain);
+}
+
 TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[chords]") {
     // On a CPU without AVX2 both tracers take the baseline; the case then
     // only checks that LUCENT_NO_AVX2 changes nothing.

@@ -249,6 +249,15 @@ struct Ray {
     // rounding (below 300 steps). -box_t_margin when the clearance is below
     // a step.
     float t_start = -box_t_margin;
+    // Where they end: end_scale, where the chord's end has a clearance of a
+    // step or more, else 1 + box_t_margin. The triangles with the end as a
+    // vertex change no part of the chord (see traverse()) unless it lies in
+    // the plane of one and runs over it, and then it does so from that
+    // triangle's far edge on, at least twice the clearance from the end
+    // (clearance()): the box test still meets it before end_scale. Every
+    // other triangle lies beyond that too. So the leaves at the end, which
+    // every chord of a fan entered, are left out as the origin's are.
+    float t_end = 1.0f + box_t_margin;
     double length = 0.0;  // |d|
 
     // Ready for a traversal along d, with nothing found yet.
@@ -264,6 +273,7 @@ struct Ray {
         on_face.clear();
         length = std::sqrt(df[0] * df[0] + df[1] * df[1] + df[2] * df[2]);
         end_scale = length > 0.0 ? float(1.0 - std::min(0.5, double(end_clearance) / length)) : 1.0f;
+        t_end = end_clearance >= 1.0f && length > 0.0 ? end_scale : 1.0f + box_t_margin;
         t_start = start_clearance >= 1.0f && length > 0.0 ? float(std::min(1.0, double(start_clearance) / length))
                                                           : -box_t_margin;
     }
@@ -1522,9 +1532,28 @@ static double distance2_to_triangle(const int64_t q[3], const ExactTriangle& tri
     return best;
 }
 
+// The squared distance from q to the edges of tri that do not end at q
+// (tri has q as a vertex): where a chord to q lying in tri's plane begins
+// to run over tri.
+static double distance2_to_far_edges(const int64_t q[3], const ExactTriangle& tri) {
+    const Vec3 p{double(q[0]), double(q[1]), double(q[2])};
+    double best = INFINITY;
+    for (size_t e = 0; e < 3; ++e) {
+        const int32_t* a = tri.v[e];
+        const int32_t* b = tri.v[(e + 1) % 3];
+        if ((a[0] == q[0] && a[1] == q[1] && a[2] == q[2]) || (b[0] == q[0] && b[1] == q[1] && b[2] == q[2])) continue;
+        const Vec3 va{double(a[0]), double(a[1]), double(a[2])}, vb{double(b[0]), double(b[1]), double(b[2])};
+        best = std::min(best, distance_squared(p, nearest_on_segment(p, va, vb)));
+    }
+    return best;
+}
+
 // Half the distance, in lattice steps, from Q to the nearest triangle that
-// does not have Q as a vertex, less a step for the roundings (0 when one
-// passes within two steps of Q).
+// does not have Q as a vertex, or to the far edge of one that does, less a
+// step for the roundings (0 when one passes within two steps of Q). On a
+// closed mesh a far edge is shared with a triangle without Q, so it changes
+// nothing there; it bounds, on any mesh, how near Q a chord lying in the
+// plane of a triangle at Q can begin to run over it (Ray::t_end).
 double ChordTracer::Impl::clearance(const int64_t Q[3]) const {
     if (triangles.empty()) return 0.0;
     const double q[3] = {double(Q[0]), double(Q[1]), double(Q[2])};
@@ -1560,6 +1589,7 @@ double ChordTracer::Impl::clearance(const int64_t Q[3]) const {
         for (uint32_t k = node.first; k < node.first + node.count; ++k) {
             const ExactTriangle& tri = triangles[k];
             if (!has_vertex(tri, Q)) best2 = std::min(best2, distance2_to_triangle(Q, tri));
+            else best2 = std::min(best2, distance2_to_far_edges(Q, tri));
         }
     }
     if (!std::isfinite(best2)) return double(lattice_half);

@@ -21,6 +21,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     alignas(32) float mom[3][packet];  // P x d rounded: the line's moment
     alignas(32) float dir_norm[packet], mom_norm[packet];
     alignas(32) float t_start[packet];  // Ray::t_start: the box tests' start
+    alignas(32) float t_end[packet];    // Ray::t_end: their end
     for (size_t r = 0; r < packet; ++r) {
         const Ray& ray = s.rays[r < count ? r : 0];
         const int64_t* d = ray.d;
@@ -35,13 +36,12 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         }
         dir_norm[r] = float(ray.length);
         t_start[r] = ray.t_start;
+        t_end[r] = ray.t_end;
         mom_norm[r] = float(std::sqrt(w2));
     }
     const uint32_t all = count >= 32 ? ~0u : (1u << count) - 1;
     const double tolerance = surface_steps;
     const bool one_group = count <= LW;
-    const float t_end = 1.0f + box_t_margin;  // the box tests' end, every ray's
-    const LV t_hi = L_SET1(t_end);
     // Depth-first: at most three pending siblings per level, for the
     // packet's stack and a single ray's alike.
     const size_t stack_size = 3 * max_depth + 8;
@@ -56,7 +56,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         const LV ay = L_MUL(ly, iy), by = L_MUL(hy, iy);
         const LV az = L_MUL(lz, iz), bz = L_MUL(hz, iz);
         const LV tmin = L_MAX(L_MAX(L_MIN(ax, bx), L_MIN(ay, by)), L_MAX(L_MIN(az, bz), L_LOAD(t_start + g * LW)));
-        const LV tmax = L_MIN(L_MIN(L_MAX(ax, bx), L_MAX(ay, by)), L_MIN(L_MAX(az, bz), t_hi));
+        const LV tmax = L_MIN(L_MIN(L_MAX(ax, bx), L_MAX(ay, by)), L_MIN(L_MAX(az, bz), L_LOAD(t_end + g * LW)));
         return uint32_t(L_MOVEMASK(L_CMPLE(tmin, tmax)));
     };
     auto box_mask = [&](float x0, float y0, float z0, float x1, float y1, float z1, uint32_t in) {
@@ -200,7 +200,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         while (ray_top > 0) {
             const WideNode& node = wide[ray_stack[--ray_top]];
             uint32_t leaf_children = 0;
-            for (uint32_t hit = ray_node_mask(node, o, ray_inv, t_start[r], t_end); hit != 0; hit &= hit - 1) {
+            for (uint32_t hit = ray_node_mask(node, o, ray_inv, t_start[r], t_end[r]); hit != 0; hit &= hit - 1) {
                 const uint32_t c = uint32_t(__builtin_ctz(hit));
                 prefetch_child(node, c);
                 if (node.count[c] == 0) ray_stack[ray_top++] = node.child[c];

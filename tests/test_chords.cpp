@@ -2,11 +2,13 @@
 // reference engine, and its table's properties (bounds, symmetry, threads).
 #include <catch2/catch.hpp>
 
+#include "corpus.hpp"
 #include "shapes.hpp"
 
 #include "lucent/baker/chords.hpp"
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/exr.hpp"
+#include "lucent/baker/load.hpp"
 #include "lucent/baker/lut.hpp"
 #include "lucent/baker/pipeline.hpp"
 #include "lucent/baker/samples.hpp"
@@ -728,12 +730,24 @@ TEST_CASE("fans given their targets' end clearances give the same bits on every 
         uint32_t n;
         CellPoints cell_points;
         bool curved;  // crossings near the ends: overstated clearances show
+        size_t stride = 13;  // fans of every stride-th cell
+        bool fine = true;    // triangles finer than the voxels: most vertex cells have a clearance
     };
     std::vector<Case> cases;
     cases.push_back({"box in box", scene_of_media({boxes}), 12, CellPoints::vertex, false});
     cases.push_back({"torus", make_sample("torus"), 30, CellPoints::vertex, true});
     cases.push_back({"bottle", make_sample("bottle"), 24, CellPoints::vertex, true});
     cases.push_back({"bottle, nearest points", make_sample("bottle"), 24, CellPoints::nearest, false});
+    // Two CGAL corpus meshes where chords in a triangle's plane reach its
+    // vertex from outside it, touching it only there (a stress run over the
+    // corpus found them: the in-plane clip gave a sliver of a rounding step
+    // when the traversal visited that triangle, none when the end's box cut
+    // left it out). Every fan.
+    const std::string corpus = lucent::test::corpus_dir();
+    REQUIRE(!corpus.empty());
+    cases.push_back({"corpus u.off", load_scene(corpus + "/data/meshes/u.off"), 15, CellPoints::vertex, false, 1, false});
+    cases.push_back({"corpus cheese.off, nearest points", load_scene(corpus + "/data/meshes/cheese.off"), 10, CellPoints::nearest,
+                     false, 1, false});
     for (const Case& c : cases) {
         CellsJob job;
         job.resolution = c.n;
@@ -751,7 +765,7 @@ TEST_CASE("fans given their targets' end clearances give the same bits on every 
             std::vector<float> too_far(clearances);
             for (float& x : too_far) x *= 8.0f;
             size_t differ = 0, differ_inflated = 0;
-            for (size_t j = 0; j < m; j += 13) {
+            for (size_t j = 0; j < m; j += c.stride) {
                 tracer.fan(points[j], points.data(), m, false, plain.data());
                 tracer.fan(points[j], points.data(), m, false, cleared.data(), clearances.data(), clearances[j]);
                 tracer.fan(points[j], points.data(), m, false, inflated.data(), too_far.data(), too_far[j]);
@@ -764,7 +778,7 @@ TEST_CASE("fans given their targets' end clearances give the same bits on every 
             CHECK(differ == 0);
             // Most ends are mesh vertices or voxel centres, clear of other
             // triangles (points inside faces are not).
-            if (c.cell_points == CellPoints::vertex || ep == Endpoints::centre) CHECK(double(positive) > 0.5 * double(m));
+            if (c.fine && (c.cell_points == CellPoints::vertex || ep == Endpoints::centre)) CHECK(double(positive) > 0.5 * double(m));
             // Clearances overstated eightfold drop real crossings on curved
             // surfaces: the case can tell a wrong clearance from a right one.
             if (c.curved) CHECK(differ_inflated > 0);

@@ -4,6 +4,8 @@
 // hold on the cases whose defects are known (most are named after them).
 #include <catch2/catch.hpp>
 
+#include "corpus.hpp"
+
 #include "lucent/baker/check.hpp"
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/load.hpp"
@@ -21,28 +23,8 @@
 
 namespace {
 
-const char* const corpus_tarball = "/usr/share/doc/libcgal-dev/data.tar.gz";
-
-std::string corpus_dir() {
-    static const std::string dir = [] {
-        const std::string d = std::string(LUCENT_TEST_WORK_DIR) + "/cgal-corpus";
-        struct stat st {};
-        if (::stat(d.c_str(), &st) != 0) {
-            // CTest runs several corpus cases at once: each extracts into its
-            // own folder and renames it into place, which is atomic, so no
-            // case ever reads a half-extracted corpus. The loser of the race
-            // removes its copy.
-            const std::string tmp = d + ".tmp." + std::to_string(::getpid());
-            const std::string cmd = "rm -rf '" + tmp + "' && mkdir -p '" + tmp + "' && tar xzf " + corpus_tarball +
-                                    " -C '" + tmp + "' data/meshes data/points_3";
-            if (std::system(cmd.c_str()) != 0) return std::string();
-            if (std::rename(tmp.c_str(), d.c_str()) != 0) std::system(("rm -rf '" + tmp + "'").c_str());
-            if (::stat(d.c_str(), &st) != 0) return std::string();
-        }
-        return d;
-    }();
-    return dir;
-}
+using lucent::test::corpus_dir;
+using lucent::test::corpus_tarball;
 
 std::vector<std::string> corpus_files() {
     std::vector<std::string> files;

@@ -73,6 +73,10 @@ struct Lattice {
     }
 };
 
+// The shortest piece of a chord in a face that counts (add_face_overlap()),
+// in lattice steps: far below the snapping's half step.
+constexpr double min_face_piece_steps = 1e-3;
+
 // A triangle as the build makes it.
 struct Triangle {
     int32_t v[3][3];    // vertices, lattice
@@ -323,7 +327,12 @@ void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_
             t1 = std::min(t1, -c0 / c1);
         }
     }
-    if (t1 > t0) add_interval(s.on_face, t0, t1, tri.medium);
+    // A line through a vertex of the triangle that only touches it there
+    // clips, in double, to a sliver of a rounding step, which would make the
+    // answer depend on whether that triangle was visited (the box tests
+    // stop short of the end's triangles when the end has a clearance):
+    // pieces below a thousandth of a lattice step are not kept.
+    if ((t1 - t0) * s.length > min_face_piece_steps) add_interval(s.on_face, t0, t1, tri.medium);
 }
 
 // The chord's piece in the triangle when it lies in the plane within the

@@ -2,6 +2,7 @@
 // stderr as "lucent: error: ...", and --json that parses.
 #include <catch2/catch.hpp>
 
+#include "lucent/baker/lut.hpp"
 #include "lucent/baker/render.hpp"
 #include "lucent/baker/samples.hpp"
 #include "lucent/baker/write.hpp"
@@ -490,6 +491,44 @@ TEST_CASE("lucent study writes one CSV row and one JSON row per configuration", 
     CHECK(slurp(tol + "/error-vs-bytes.png").size() > 1000);
     for (const char* bad : {"0.4", "300", "x", "1,,2"})
         CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --code-tolerances '" + bad + "'").exit_code == 1);
+    // --media: merged rows (one channel, as bake --media merged writes)
+    // beside the separate ones on the bottle's two media; a CSV column and
+    // a curve of their own. With one medium merged would repeat separate.
+    const std::string med = dir + "-media";
+    REQUIRE(run_cli("study '" + samples + "bottle.glb' --out '" + med +
+                    "' --resolutions 10 --bits 8 --endpoints surface --thickness exact --lights 2 --media separate,merged")
+                .exit_code == 0);
+    const nlohmann::json mj = nlohmann::json::parse(slurp(med + "/study.json"));
+    REQUIRE(mj["rows"].size() == 2);
+    CHECK(mj["rows"][0]["media"] == "separate");
+    CHECK(mj["rows"][1]["media"] == "merged");
+    CHECK(mj["rows"][0]["cells"] == mj["rows"][1]["cells"]);
+    // One channel of the two: about half the bytes, and its bits per value
+    // counted over that one channel.
+    const double separate_bytes = mj["rows"][0]["lut_bytes"].get<double>(), merged_bytes = mj["rows"][1]["lut_bytes"].get<double>();
+    CHECK(merged_bytes < 0.75 * separate_bytes);
+    const double values = double(mj["rows"][1]["cells"].get<uint64_t>()) * double(mj["rows"][1]["cells"].get<uint64_t>() + 1) / 2.0;
+    CHECK(mj["rows"][1]["bits_per_value"].get<double>() == Approx(8.0 * merged_bytes / values));
+    const std::string mcsv = slurp(med + "/study.csv");
+    CHECK(mcsv.find(",code_tolerance,media\n") != std::string::npos);
+    CHECK(mcsv.find(",0.5,merged\n") != std::string::npos);
+    // Its own curve: relabelled as separate media, the row joins the other's
+    // curve and the chart changes.
+    nlohmann::json relabelled = mj;
+    relabelled["rows"][1]["media"] = "separate";
+    const std::string relabelled_json = med + "/relabelled.json";
+    const std::string relabelled_text = relabelled.dump();
+    lucent::write_file_bytes(relabelled_json, std::vector<uint8_t>(relabelled_text.begin(), relabelled_text.end()));
+    REQUIRE(run_cli("study --plot-from '" + relabelled_json + "' --out '" + med + "-relabelled'").exit_code == 0);
+    REQUIRE(run_cli("study --plot-from '" + med + "/study.json' --out '" + med + "-redrawn'").exit_code == 0);
+    CHECK(slurp(med + "-redrawn/error-vs-bytes.png") == slurp(med + "/error-vs-bytes.png"));
+    CHECK(slurp(med + "-relabelled/error-vs-bytes.png") != slurp(med + "/error-vs-bytes.png"));
+    const Run one = run_cli("study '" + samples + "torus.glb' --out '" + med + "-one' --resolutions 8 --bits 8 --endpoints surface" +
+                            " --thickness voxel --lights 2 --media separate,merged");
+    REQUIRE(one.exit_code == 0);
+    CHECK(one.err.find("one medium") != std::string::npos);
+    CHECK(nlohmann::json::parse(slurp(med + "-one/study.json"))["rows"].size() == 1);
+    CHECK(run_cli("study '" + samples + "torus.glb' --out '" + dir + "' --media both").exit_code == 1);
 }
 
 TEST_CASE("lucent bake --max-error picks the smallest table that meets the error and reports it", "[cli]") {

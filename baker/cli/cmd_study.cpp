@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -69,6 +70,9 @@ void write_study_plots(const nlohmann::ordered_json& study, const std::string& d
     auto tolerance_of = [](const nlohmann::ordered_json& row) {
         return row.contains("code_tolerance") && row.at("code_tolerance").is_number() ? row.at("code_tolerance").get<double>() : 0.5;
     };
+    // Rows from --media merged get curves of their own too, darker than
+    // their mode's (a study.json without the field has separate media only).
+    auto merged_of = [](const nlohmann::ordered_json& row) { return row.value("media", std::string("separate")) == "merged"; };
     std::vector<double> tolerances{0.5};
     for (const auto& row : rows)
         if (std::find(tolerances.begin(), tolerances.end(), tolerance_of(row)) == tolerances.end()) tolerances.push_back(tolerance_of(row));
@@ -82,26 +86,32 @@ void write_study_plots(const nlohmann::ordered_json& study, const std::string& d
         std::vector<double> tsm;
         for (const Mode& mode : modes)
             for (uint32_t bits : {8u, 16u})
+            for (const bool merged : {false, true})
             for (size_t k = 0; k < tolerances.size(); ++k) {
                 const double tolerance = tolerances[k];
                 ChartSeries s;
                 s.name = std::string(mode.thickness) + " " + mode.endpoints + " " + std::to_string(bits) + "-bit";
-                const bool paper =
-                    std::string(mode.thickness) == "voxel" && std::string(mode.endpoints) == "center" && bits == 8 && k == 0;
-                const bool lucent_default =
-                    std::string(mode.thickness) == "exact" && std::string(mode.endpoints) == "surface" && bits == 8 && k == 0;
+                const bool paper = std::string(mode.thickness) == "voxel" && std::string(mode.endpoints) == "center" && bits == 8 &&
+                                   k == 0 && !merged;
+                const bool lucent_default = std::string(mode.thickness) == "exact" && std::string(mode.endpoints) == "surface" &&
+                                            bits == 8 && k == 0 && !merged;
                 if (paper) s.name += " (paper)";
                 if (lucent_default) s.name += " (default)";
                 char tolerance_text[40];
                 std::snprintf(tolerance_text, sizeof tolerance_text, ", tolerance %g", tolerance);
                 if (k > 0) s.name += tolerance_text;
-                // Lighter towards white, the more the tolerance.
+                if (merged) s.name += ", merged";
+                // Lighter towards white, the more the tolerance; merged
+                // media halfway to black.
                 const float lighten = k == 0 ? 0.0f : std::min(0.75f, 0.2f + 0.15f * float(k));
-                for (size_t c = 0; c < 3; ++c) s.colour[c] = mode.colour[c] + (1.0f - mode.colour[c]) * lighten;
+                for (size_t c = 0; c < 3; ++c) {
+                    s.colour[c] = mode.colour[c] + (1.0f - mode.colour[c]) * lighten;
+                    if (merged) s.colour[c] *= 0.5f;
+                }
                 s.dashed = bits == 16;
                 for (const auto& row : rows) {
                     if (row.at("thickness") != mode.thickness || row.at("endpoints") != mode.endpoints || row.at("bits") != bits ||
-                        tolerance_of(row) != tolerance)
+                        tolerance_of(row) != tolerance || merged_of(row) != merged)
                         continue;
                     const ChartPoint p{number(bytes ? row.at("lut_bytes") : row.at("bake_seconds")),
                                        number(row.at("lut").at("diagonal").at("mean"))};
@@ -142,6 +152,7 @@ int run_study(const Args& args) {
     const auto bits_list = split_list("bits", args.get("bits", "8,16"), {"8", "16"});
     const auto endpoints_list = split_list("endpoints", args.get("endpoints", "surface,center"), {"surface", "center"});
     const auto thickness_list = split_list("thickness", args.get("thickness", "exact,voxel"), {"exact", "voxel"});
+    const auto media_list = split_list("media", args.get("media", "separate"), {"separate", "merged"});
     std::vector<double> tolerance_list;
     for (const std::string& t : split_list("code-tolerances", args.get("code-tolerances", "0.5"), {}))
         tolerance_list.push_back(parse_decimal("code-tolerances", t, 0.5, lut_max_code_tolerance));
@@ -157,7 +168,7 @@ int run_study(const Args& args) {
         "resolution,cells,thickness,endpoints,bits,paper_config,bake_seconds,peak_rss_mib,lut_bytes,bits_per_value,"
         "lut_mean_voxels,lut_p95_voxels,lut_max_voxels,lut_mean_diagonal,lut_max_diagonal,lut_mean_transmittance,"
         "lut_max_transmittance,tsm_mean_voxels,tsm_p95_voxels,tsm_max_voxels,tsm_mean_diagonal,tsm_mean_transmittance,"
-        "tsm_max_transmittance,samples,code_tolerance\n";
+        "tsm_max_transmittance,samples,code_tolerance,media\n";
     // Written after every configuration (and the charts after every
     // resolution), so that a study stopped part-way keeps what it measured.
     auto save = [&](bool charts = true) {
@@ -179,9 +190,7 @@ int run_study(const Args& args) {
         auto t0 = std::chrono::steady_clock::now();
         const CellsResult r = run_to_cells(scene, job);
         const double cells_seconds = seconds_since(t0);
-        std::vector<std::string> names;
-        for (const Solid& s : r.solids) names.push_back(s.name);
-        accuracy_job.sigma = media_sigma(scene, r);
+        const std::vector<std::array<double, 3>> sigma = media_sigma(scene, r);
         // Past the format's limits (more than 65535 cells) or the chord
         // table's memory cap, this resolution is skipped, not the study.
         try {
@@ -194,53 +203,69 @@ int run_study(const Args& args) {
             skipped.push_back({{"resolution", n}, {"cells", r.cells.cells.size()}, {"reason", e.what()}});
             continue;
         }
-        for (const std::string& thickness : thickness_list)
-            for (const std::string& ep_name : endpoints_list) {
-                ChordsJob cj;
-                cj.endpoints = ep_name == "surface" ? Endpoints::surface : Endpoints::centre;
-                t0 = std::chrono::steady_clock::now();
-                const ChordTable table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, cj) : voxel_chords(r.voxels, r.cells, cj);
-                const double chords_seconds = seconds_since(t0);
-                for (const std::string& bits_name : bits_list)
-                for (const double tolerance : tolerance_list) {
-                    const uint32_t bits = bits_name == "8" ? 8 : 16;
-                    t0 = std::chrono::steady_clock::now();
-                    const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, cj.endpoints, table, bits, names, tolerance));
-                    const double lut_seconds = seconds_since(t0);
-                    Lut lut;
-                    if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a studied table does not decode");
-                    const AccuracyReport a = measure_accuracy(r, lut, accuracy_job);
-                    const double seconds = cells_seconds + chords_seconds + lut_seconds;
-                    const uint64_t values = packed_count(lut.cell_count()) * lut.channel_count();
-                    const bool paper = thickness == "voxel" && ep_name == "center" && bits == 8 && tolerance == 0.5;
-                    nlohmann::ordered_json row = {
-                        {"resolution", n}, {"cells", lut.cell_count()}, {"thickness", thickness}, {"endpoints", ep_name},
-                        {"bits", bits}, {"code_tolerance", tolerance}, {"paper_config", paper}, {"bake_seconds", seconds}, {"peak_rss_mib", peak_rss_mib()},
-                        {"lut_bytes", bytes.size()}, {"bits_per_value", 8.0 * double(bytes.size()) / double(values)},
-                        {"samples", a.samples},
-                        {"lut", {{"voxels", stats_json(a.lut.voxels)}, {"diagonal", stats_json(a.lut.diagonal)},
-                                 {"transmittance", stats_json(a.lut.transmittance)}}},
-                        {"tsm", {{"voxels", stats_json(a.tsm.voxels)}, {"diagonal", stats_json(a.tsm.diagonal)},
-                                 {"transmittance", stats_json(a.tsm.transmittance)}}}};
-                    rows.push_back(row);
-                    char line[1024];
-                    std::snprintf(line, sizeof line,
-                                  "%u,%u,%s,%s,%u,%d,%.4f,%.1f,%zu,%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu,%g\n",
-                                  n, lut.cell_count(), thickness.c_str(), ep_name.c_str(), bits, paper ? 1 : 0, seconds, peak_rss_mib(),
-                                  bytes.size(), 8.0 * double(bytes.size()) / double(values), a.lut.voxels.mean, a.lut.voxels.p95,
-                                  a.lut.voxels.max, a.lut.diagonal.mean, a.lut.diagonal.max, a.lut.transmittance.mean,
-                                  a.lut.transmittance.max, a.tsm.voxels.mean, a.tsm.voxels.p95, a.tsm.voxels.max, a.tsm.diagonal.mean,
-                                  a.tsm.transmittance.mean, a.tsm.transmittance.max, a.samples, tolerance);
-                    csv += line;
-                    save(false);
-                    char tolerance_text[32] = "";
-                    if (tolerance != 0.5) std::snprintf(tolerance_text, sizeof tolerance_text, " tolerance %g", tolerance);
-                    std::printf("N %3u %-5s %-7s %2u bits%s: %8.2f s, %10zu bytes, lut error mean %.4f max %.4f voxels (tsm %.4f)%s\n", n,
-                                thickness.c_str(), ep_name.c_str(), bits, tolerance_text, seconds, bytes.size(), a.lut.voxels.mean,
-                                a.lut.voxels.max, a.tsm.voxels.mean, paper ? "  [paper]" : "");
-                    std::fflush(stdout);
-                }
+        for (const std::string& media : media_list) {
+            // One medium: merging changes nothing, so its rows would repeat.
+            if (media == "merged" && r.solids.size() < 2 && std::find(media_list.begin(), media_list.end(), "separate") != media_list.end()) {
+                std::fprintf(stderr, "lucent: note: resolution %u: one medium, so merged media are the separate rows\n", n);
+                continue;
             }
+            const bool merged = media == "merged";
+            std::vector<std::string> names;
+            if (merged) names.push_back("all media");
+            else
+                for (const Solid& s : r.solids) names.push_back(s.name);
+            accuracy_job.sigma = sigma;
+            if (merged) accuracy_job.sigma.resize(1);
+            for (const std::string& thickness : thickness_list)
+                for (const std::string& ep_name : endpoints_list) {
+                    ChordsJob cj;
+                    cj.endpoints = ep_name == "surface" ? Endpoints::surface : Endpoints::centre;
+                    cj.merge_media = merged;
+                    t0 = std::chrono::steady_clock::now();
+                    const ChordTable table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, cj) : voxel_chords(r.voxels, r.cells, cj);
+                    const double chords_seconds = seconds_since(t0);
+                    for (const std::string& bits_name : bits_list)
+                    for (const double tolerance : tolerance_list) {
+                        const uint32_t bits = bits_name == "8" ? 8 : 16;
+                        t0 = std::chrono::steady_clock::now();
+                        const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, cj.endpoints, table, bits, names, tolerance));
+                        const double lut_seconds = seconds_since(t0);
+                        Lut lut;
+                        if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a studied table does not decode");
+                        const AccuracyReport a = measure_accuracy(r, lut, accuracy_job);
+                        const double seconds = cells_seconds + chords_seconds + lut_seconds;
+                        const uint64_t values = packed_count(lut.cell_count()) * lut.channel_count();
+                        const bool paper = thickness == "voxel" && ep_name == "center" && bits == 8 && tolerance == 0.5 && !merged;
+                        nlohmann::ordered_json row = {
+                            {"resolution", n}, {"cells", lut.cell_count()}, {"thickness", thickness}, {"endpoints", ep_name},
+                            {"bits", bits}, {"code_tolerance", tolerance}, {"media", media}, {"paper_config", paper}, {"bake_seconds", seconds}, {"peak_rss_mib", peak_rss_mib()},
+                            {"lut_bytes", bytes.size()}, {"bits_per_value", 8.0 * double(bytes.size()) / double(values)},
+                            {"samples", a.samples},
+                            {"lut", {{"voxels", stats_json(a.lut.voxels)}, {"diagonal", stats_json(a.lut.diagonal)},
+                                     {"transmittance", stats_json(a.lut.transmittance)}}},
+                            {"tsm", {{"voxels", stats_json(a.tsm.voxels)}, {"diagonal", stats_json(a.tsm.diagonal)},
+                                     {"transmittance", stats_json(a.tsm.transmittance)}}}};
+                        rows.push_back(row);
+                        char line[1024];
+                        std::snprintf(line, sizeof line,
+                                      "%u,%u,%s,%s,%u,%d,%.4f,%.1f,%zu,%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu,%g,%s\n",
+                                      n, lut.cell_count(), thickness.c_str(), ep_name.c_str(), bits, paper ? 1 : 0, seconds, peak_rss_mib(),
+                                      bytes.size(), 8.0 * double(bytes.size()) / double(values), a.lut.voxels.mean, a.lut.voxels.p95,
+                                      a.lut.voxels.max, a.lut.diagonal.mean, a.lut.diagonal.max, a.lut.transmittance.mean,
+                                      a.lut.transmittance.max, a.tsm.voxels.mean, a.tsm.voxels.p95, a.tsm.voxels.max, a.tsm.diagonal.mean,
+                                      a.tsm.transmittance.mean, a.tsm.transmittance.max, a.samples, tolerance, media.c_str());
+                        csv += line;
+                        save(false);
+                        char tolerance_text[32] = "";
+                        if (tolerance != 0.5) std::snprintf(tolerance_text, sizeof tolerance_text, " tolerance %g", tolerance);
+                        std::printf("N %3u %-5s %-7s %2u bits%s%s: %8.2f s, %10zu bytes, lut error mean %.4f max %.4f voxels (tsm %.4f)%s\n",
+                                    n, thickness.c_str(), ep_name.c_str(), bits, tolerance_text, merged ? " merged" : "", seconds,
+                                    bytes.size(), a.lut.voxels.mean,
+                                    a.lut.voxels.max, a.tsm.voxels.mean, paper ? "  [paper]" : "");
+                        std::fflush(stdout);
+                    }
+                }
+        }
         save();  // the charts so far
     }
     save();
@@ -255,7 +280,7 @@ const Command study_command = {
     "study",
     "measure the speed/accuracy trade of resolution, bits, endpoints and thickness",
     "IN [--out DIR] [--resolutions 16,24,...] [--bits 8,16] [--endpoints surface,center]\n"
-    "       [--thickness exact,voxel] [--code-tolerances 0.5,...] [--lights N]\n"
+    "       [--thickness exact,voxel] [--code-tolerances 0.5,...] [--media separate,merged] [--lights N]\n"
     "       lucent study --plot-from STUDY.json [--out DIR]",
     "Bakes IN for every combination of the knobs and measures each table by the\n"
     "error metric of ../shared/DESIGN.md section 4: over N light directions and\n"
@@ -277,6 +302,7 @@ const Command study_command = {
         {"endpoints", 0, "LIST", "surface and/or center (default both)"},
         {"thickness", 0, "LIST", "exact and/or voxel (default both)"},
         {"code-tolerances", 0, "LIST", "code tolerances as in 'bake --code-tolerance' (default 0.5: the nearest code); each above 0.5 adds a curve to the charts"},
+        {"media", 0, "LIST", "separate (one channel per medium, default) and/or merged (one channel for all, as 'bake --media merged'); merged adds a curve to the charts"},
         {"lights", 0, "N", "light directions of the metric (default 16)"},
         {"plot-from", 0, "STUDY.json", "only redraw the charts of an earlier study"},
         {"material", 'm', "NAME", "bake this material (repeatable); default: the translucent ones", true},

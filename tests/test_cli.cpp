@@ -553,6 +553,57 @@ TEST_CASE("lucent bake --max-error picks the smallest table that meets the error
     CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-error 0.5 --resolution 8").exit_code == 1);
 }
 
+TEST_CASE("lucent bake --max-bytes writes the most accurate table within the budget and reports the search", "[cli]") {
+    const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-max-bytes";
+    const std::string out = work + ".tlut", report = work + ".json", again = work + "-again.tlut";
+    const uint64_t budget = 60000;
+    REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-bytes 60k --resolution 32 -r '" + report + "'").exit_code ==
+            0);
+    const nlohmann::json j = nlohmann::json::parse(slurp(report));
+    const auto& mb = j["max_bytes"];
+    CHECK(mb["budget"] == budget);
+    const std::string bytes = slurp(out);
+    CHECK(bytes.size() <= budget);
+    CHECK(bytes.size() == mb["lut_bytes"].get<size_t>());
+    CHECK(j["grid"]["resolution"] == mb["resolution"]);
+    CHECK(j["bits"] == mb["bits"]);
+    // Every candidate within the budget was measured, none over it; the
+    // chosen one has the least error of those; the search went past the
+    // chosen resolution until even its smallest table was over.
+    size_t within = 0, over = 0;
+    double least = 1e300;
+    uint32_t last = 0;
+    for (const auto& t : mb["tried"]) {
+        const bool fits = t["lut_bytes"].get<uint64_t>() <= budget;
+        CHECK(fits == t["mean_error"].is_number());
+        if (fits) least = std::min(least, t["mean_error"].get<double>());
+        (fits ? within : over) += 1;
+        last = t["resolution"].get<uint32_t>();
+    }
+    CHECK(within >= 4);
+    CHECK(over >= 1);
+    CHECK(mb["mean_error"].get<double>() == least);
+    CHECK(last > mb["resolution"].get<uint32_t>());
+    // The same table from its settings given by hand.
+    char tolerance[32];
+    std::snprintf(tolerance, sizeof tolerance, "%g", mb["code_tolerance"].get<double>());
+    REQUIRE(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + again + "' --resolution " + std::to_string(mb["resolution"].get<uint32_t>()) +
+                    " --bits " + std::to_string(mb["bits"].get<uint32_t>()) + " --code-tolerance " + tolerance)
+                .exit_code == 0);
+    CHECK(slurp(again) == bytes);
+    // A budget nothing meets stops the bake with the smallest size tried.
+    const Run tiny = run_cli("bake '" + samples + "cube-cavity.glb' -o '" + work + "-tiny.tlut' --max-bytes 1k --resolution 16");
+    CHECK(tiny.exit_code == 3);
+    CHECK(tiny.err.find("no table fits") != std::string::npos);
+    for (const char* bad : {"0", "x", "1.5q", "-2k", "0.5"})
+        CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-bytes '" + bad + "'").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-bytes 60k --bits 8").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-bytes 60k --max-error 0.5").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-bytes 60k --light-dir 0,0,1").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-bytes 60k --near-lossless 2").exit_code == 1);
+    CHECK(run_cli("bake '" + samples + "cube-cavity.glb' -o '" + out + "' --max-bytes 60k --resolution 6").exit_code == 1);
+}
+
 TEST_CASE("lucent bake --light-dir writes a reduced table that renders that light as the full table does", "[cli][fixed_lights]") {
     const std::string work = std::string(LUCENT_TEST_WORK_DIR) + "/cli-fixed-light";
     const std::string full = work + "-full.glb", reduced = work + "-reduced.glb", report = work + ".json";

@@ -154,6 +154,104 @@ ErrorChoice choose_for_error(const Scene& scene, CellsJob job, const ChordsJob& 
     return choice;
 }
 
+// --max-bytes B: a budget for the encoded table, in bytes ("1094000") or
+// with a decimal suffix ("1.094M", "512k").
+uint64_t parse_byte_budget(const std::string& text) {
+    std::string number = text;
+    double unit = 1.0;
+    if (!number.empty()) {
+        const char last = number.back();
+        if (last == 'k' || last == 'K') unit = 1e3;
+        if (last == 'M') unit = 1e6;
+        if (last == 'G') unit = 1e9;
+        if (unit != 1.0) number.pop_back();
+    }
+    double value = 0.0;
+    try {
+        value = parse_decimal("max-bytes", number, 1e-9, 1e12) * unit;
+    } catch (const Error&) {
+        value = 0.0;
+    }
+    if (!(value >= 1.0))
+        throw Error(Status::usage, "--max-bytes takes a number of bytes, at least 1 (1094000, 1.094M, 512k), not '" + text + "'");
+    return uint64_t(value);
+}
+
+struct BytesChoice {
+    uint32_t resolution = 0, bits = 8;
+    double code_tolerance = 0.5;
+    uint64_t bytes = 0;
+    double mean_error = 0.0;  // of the diagonal
+    bool met = false;
+    uint64_t smallest = 0;  // the smallest candidate's bytes (when none fits)
+    nlohmann::ordered_json tried = nlohmann::ordered_json::array();
+};
+
+// The most accurate table within `budget` encoded bytes: over resolutions
+// up to `largest`, 8 bits with each code tolerance (the given one only,
+// when the user fixed it) and 16 bits with the nearest codes, the one of
+// least mean error by DESIGN.md's metric as a fraction of the diagonal
+// (comparable across resolutions; ties: fewer bytes). Bytes grow with the
+// resolution, so the search stops at the first resolution where even its
+// smallest candidate is over the budget. Measured on one mesh's table, as
+// run_to_cells() bakes it, with the codec the bake writes.
+BytesChoice choose_for_bytes(const Scene& scene, CellsJob job, const ChordsJob& chords_job, bool exact, uint64_t budget,
+                             uint32_t largest, const std::vector<double>& tolerances, LutCodec codec) {
+    BytesChoice choice;
+    // Steps of at most 1.25 in N (about 2.4 in bytes, which grow as N^4),
+    // so a budget is not left far from used; the largest N tried costs the
+    // most, the rest together less than as much again.
+    for (uint32_t n : {8u, 10u, 12u, 14u, 16u, 20u, 24u, 28u, 32u, 40u, 48u, 56u, 64u, 80u, 96u, 112u, 128u, 160u, 192u, 224u, 256u}) {
+        if (n > largest) break;
+        job.resolution = n;
+        job.on_stage = nullptr;
+        const CellsResult r = run_to_cells(scene, job);
+        const ChordTable table = exact ? exact_chords(r.solid_ptrs, r.cells, chords_job) : voxel_chords(r.voxels, r.cells, chords_job);
+        std::vector<std::string> names;
+        if (chords_job.merge_media) names.push_back("all media");
+        else
+            for (const Solid& sld : r.solids) names.push_back(sld.name);
+        AccuracyJob accuracy;
+        accuracy.light_directions = 16;
+        accuracy.sigma = media_sigma(scene, r);
+        if (chords_job.merge_media) accuracy.sigma.resize(1);
+        // The largest tolerance first: the smallest table of this resolution.
+        std::vector<std::pair<uint32_t, double>> candidates;
+        for (auto t = tolerances.rbegin(); t != tolerances.rend(); ++t) candidates.push_back({8u, *t});
+        candidates.push_back({16u, 0.5});
+        uint64_t smallest_here = UINT64_MAX;
+        for (const auto& [bits, tolerance] : candidates) {
+            const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, chords_job.endpoints, table, bits, names, tolerance), codec);
+            smallest_here = std::min<uint64_t>(smallest_here, bytes.size());
+            if (bytes.size() > budget) {
+                choice.tried.push_back({{"resolution", n}, {"bits", bits}, {"code_tolerance", tolerance}, {"lut_bytes", bytes.size()},
+                                        {"mean_error", nullptr}});
+                std::fprintf(stderr, "lucent: max-bytes: N %u, %u bits, tolerance %g: %zu bytes, over the budget\n", n, bits, tolerance,
+                             bytes.size());
+                continue;
+            }
+            Lut lut;
+            if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a candidate table does not decode");
+            const double e = measure_accuracy(r, lut, accuracy).lut.diagonal.mean;
+            choice.tried.push_back({{"resolution", n}, {"bits", bits}, {"code_tolerance", tolerance}, {"lut_bytes", bytes.size()},
+                                    {"mean_error", e}});
+            std::fprintf(stderr, "lucent: max-bytes: N %u, %u bits, tolerance %g: %zu bytes, mean error %.5g of the diagonal\n", n, bits,
+                         tolerance, bytes.size(), e);
+            if (!choice.met || e < choice.mean_error || (e == choice.mean_error && bytes.size() < choice.bytes)) {
+                choice.met = true;
+                choice.resolution = n;
+                choice.bits = bits;
+                choice.code_tolerance = tolerance;
+                choice.bytes = bytes.size();
+                choice.mean_error = e;
+            }
+        }
+        if (choice.smallest == 0 || smallest_here < choice.smallest) choice.smallest = smallest_here;
+        if (smallest_here > budget) break;
+    }
+    return choice;
+}
+
 int run_bake(const Args& args) {
     if (!args.has("output")) throw Error(Status::usage, "missing -o OUT.tlut|OUT.glb|OUT.gltf");
     const std::string out = args.get("output");
@@ -207,7 +305,36 @@ int run_bake(const Args& args) {
     };
     timer.stage("load");
     const Scene scene = load_scene(args.positional[0]);
-    nlohmann::ordered_json max_error_report;
+    nlohmann::ordered_json max_error_report, max_bytes_report;
+    if (args.has("max-bytes")) {
+        if (args.has("max-error")) throw Error(Status::usage, "--max-bytes and --max-error each choose the table: give one");
+        if (args.has("bits")) throw Error(Status::usage, "--max-bytes chooses the bits: do not give --bits");
+        if (near > 0) throw Error(Status::usage, "--max-bytes chooses a code tolerance; it does not take --near-lossless");
+        if (!lights.directions.empty() || args.has("scene-lights"))
+            throw Error(Status::usage, "--max-bytes measures whole tables; it does not take --light-dir or --scene-lights");
+        // The budget is one table's: with several baked meshes, run_to_cells()
+        // asks for --mesh.
+        const uint64_t budget = parse_byte_budget(args.get("max-bytes"));
+        const uint32_t largest = args.has("resolution") ? job.resolution : 256;
+        // Tolerances only shrink prans tables; raw stores every byte.
+        std::vector<double> tolerances{0.5};
+        if (args.has("code-tolerance")) tolerances = {code_tolerance};
+        else if (codec != LutCodec::raw) tolerances = {0.5, 1.0, 1.5, 2.5, 4.5, 8.5};
+        timer.stage("max-bytes");
+        const BytesChoice choice =
+            choose_for_bytes(scene, job, chords_job, thickness == "exact", budget, largest, tolerances, codec);
+        if (choice.tried.empty()) throw Error(Status::usage, "--max-bytes: --resolution must allow at least 8");
+        if (!choice.met)
+            throw Error(Status::invalid_input, "--max-bytes " + args.get("max-bytes") + ": no table fits; the smallest tried (N 8) has " +
+                                                   std::to_string(choice.smallest) + " bytes");
+        job.resolution = choice.resolution;
+        bits = choice.bits;
+        code_tolerance = choice.code_tolerance;
+        max_bytes_report = {{"budget", budget},       {"met", true},           {"resolution", choice.resolution},
+                            {"bits", choice.bits},     {"code_tolerance", choice.code_tolerance},
+                            {"lut_bytes", choice.bytes}, {"mean_error", choice.mean_error}, {"unit", "of the diagonal"},
+                            {"tried", choice.tried}};
+    }
     if (args.has("max-error")) {
         if (args.has("bits")) throw Error(Status::usage, "--max-error chooses the bits: do not give --bits");
         const ErrorTarget target = parse_error_target(args.get("max-error"));
@@ -412,6 +539,7 @@ int run_bake(const Args& args) {
         j["near_lossless"] = near;
         j["code_tolerance"] = code_tolerance;
         if (!max_error_report.is_null()) j["max_error"] = max_error_report;
+        if (!max_bytes_report.is_null()) j["max_bytes"] = max_bytes_report;
         // One mesh: its fields at the top. Several: one entry each in "tables".
         if (mesh_reports.size() == 1) {
             for (auto it = mesh_reports[0].begin(); it != mesh_reports[0].end(); ++it) j[it.key()] = it.value();
@@ -465,6 +593,7 @@ const Command bake_command = {
         {"near-lossless", 0, "E", "prans32/prans within E codes of the quantized table (0..15, default 0: lossless)"},
         {"code-tolerance", 0, "T", "each code within T code steps of the exact thickness, the one the codec predicts (0.5..255, default 0.5: the nearest code); smaller files that decode at lossless speed"},
         {"max-error", 0, "E", "choose resolution and bits: the smallest whose mean error (DESIGN.md's metric) is at most E, in voxels (0.5), diagonal fraction (0.002d) or transmittance (0.01t); --resolution is then the largest tried (default 256)"},
+        {"max-bytes", 0, "B", "choose resolution, bits and code tolerance: the most accurate table (DESIGN.md's mean error as a fraction of the diagonal) whose encoded LUT is at most B bytes (1094000, 1.094M, 512k); --resolution is then the largest tried (default 256), --code-tolerance fixes the tolerance"},
         {"light-dir", 0, "X,Y,Z", "lights fixed relative to the object, towards the light in mesh space (repeatable): keep only the pairs they use (a reduced table, much smaller; other lights read 0)", true},
         {"scene-lights", 0, "", "like --light-dir, for each KHR_lights_punctual directional light the input places (per instance of the mesh)"},
         {"light-cone", 0, "DEG", "with --light-dir or --scene-lights: each light may move within this half-angle (0..90, default 0)"},

@@ -786,6 +786,16 @@ TEST_CASE("fans given their targets' end clearances give the same bits on every 
     }
 }
 
+// One voxel whose lattice step is one mesh unit: a test's coordinates are
+// the engine's lattice points.
+static Grid unit_step_grid() {
+    Grid grid;
+    grid.dims = {1, 1, 1};
+    grid.voxel_size = 0.9 * std::ldexp(1.0, 30);
+    grid.origin = {-0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30)};
+    return grid;
+}
+
 TEST_CASE("the end clearance of a vertex next to a sliver face is a true lower bound", "[chords][extremes]") {
     // A closed tetrahedron whose face ABC is a sliver about two lattice
     // steps high, with D three steps from it (found by review: a closest-
@@ -800,12 +810,7 @@ TEST_CASE("the end clearance of a vertex next to a sliver face is a true lower b
         s.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
     else
         s.triangles = {{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}};
-    // One voxel whose lattice step is one mesh unit.
-    Grid grid;
-    grid.dims = {1, 1, 1};
-    grid.voxel_size = 0.9 * std::ldexp(1.0, 30);
-    grid.origin = {-0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30)};
-    const ChordTracer tracer({&s}, grid);
+    const ChordTracer tracer({&s}, unit_step_grid());
     REQUIRE(tracer.surface_tolerance() == 4.0);
     const std::vector<Vec3> targets{D};
     const std::vector<float> clearance = tracer.end_clearances(targets.data(), 1);
@@ -835,11 +840,7 @@ TEST_CASE("a chord ending at a vertex over a triangle in its plane keeps that pi
     const Vec3 Q{0, 0, 0}, B{5 * k, -5 * k, 0}, C{5 * k, 5 * k, 0}, P{20 * k, 0, 0};
     s.points = {Q, B, C};
     s.triangles = {{0, 1, 2}, {0, 2, 1}};
-    Grid grid;
-    grid.dims = {1, 1, 1};
-    grid.voxel_size = 0.9 * std::ldexp(1.0, 30);
-    grid.origin = {-0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30), -0.45 * std::ldexp(1.0, 30)};
-    const ChordTracer tracer({&s}, grid);
+    const ChordTracer tracer({&s}, unit_step_grid());
     REQUIRE(tracer.surface_tolerance() == 4.0);
     const std::vector<Vec3> points{Q, P};
     const std::vector<float> clearance = tracer.end_clearances(points.data(), 2);

@@ -102,6 +102,32 @@ ErrorTarget parse_error_target(const std::string& text) {
     return t;
 }
 
+// One resolution's table as a --max-error or --max-bytes search measures
+// it: the cells, the chords, the channels' names and the metric's job (16
+// light directions, the media's sigma).
+struct Candidate {
+    CellsResult cells;
+    ChordTable table;
+    std::vector<std::string> names;
+    AccuracyJob accuracy;
+};
+
+Candidate bake_candidate(const Scene& scene, CellsJob job, const ChordsJob& chords_job, bool exact, uint32_t resolution) {
+    Candidate c;
+    job.resolution = resolution;
+    job.on_stage = nullptr;
+    c.cells = run_to_cells(scene, job);
+    const CellsResult& r = c.cells;
+    c.table = exact ? exact_chords(r.solid_ptrs, r.cells, chords_job) : voxel_chords(r.voxels, r.cells, chords_job);
+    if (chords_job.merge_media) c.names.push_back("all media");
+    else
+        for (const Solid& sld : r.solids) c.names.push_back(sld.name);
+    c.accuracy.light_directions = 16;
+    c.accuracy.sigma = media_sigma(scene, r);
+    if (chords_job.merge_media) c.accuracy.sigma.resize(1);
+    return c;
+}
+
 struct ErrorChoice {
     uint32_t resolution = 0, bits = 8;
     double reached = 0.0;
@@ -115,30 +141,20 @@ struct ErrorChoice {
 // 16 bits at N would be larger than 8 bits at the next N). Measured on the metric's own chords (light entry points
 // to vertices), which are not the table's cell pairs. Without a candidate
 // meeting it, the last one tried (the largest, 16 bits).
-ErrorChoice choose_for_error(const Scene& scene, CellsJob job, const ChordsJob& chords_job, bool exact, const ErrorTarget& target,
+ErrorChoice choose_for_error(const Scene& scene, const CellsJob& job, const ChordsJob& chords_job, bool exact, const ErrorTarget& target,
                              uint32_t largest, double code_tolerance) {
     ErrorChoice choice;
     for (uint32_t n : {16u, 24u, 32u, 48u, 64u, 96u, 128u, 192u, 256u}) {
         if (n > largest) break;
-        job.resolution = n;
-        job.on_stage = nullptr;
-        const CellsResult r = run_to_cells(scene, job);
-        const ChordTable table = exact ? exact_chords(r.solid_ptrs, r.cells, chords_job) : voxel_chords(r.voxels, r.cells, chords_job);
-        std::vector<std::string> names;
-        if (chords_job.merge_media) names.push_back("all media");
-        else
-            for (const Solid& sld : r.solids) names.push_back(sld.name);
-        AccuracyJob accuracy;
-        accuracy.light_directions = 16;
-        accuracy.sigma = media_sigma(scene, r);
-        if (chords_job.merge_media) accuracy.sigma.resize(1);
+        const Candidate c = bake_candidate(scene, job, chords_job, exact, n);
+        const CellsResult& r = c.cells;
         for (uint32_t bits : {8u, 16u}) {
             // The candidate as it would be written (its code tolerance, if
             // any, in code steps of these bits).
-            const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, chords_job.endpoints, table, bits, names, code_tolerance));
+            const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, chords_job.endpoints, c.table, bits, c.names, code_tolerance));
             Lut lut;
             if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a candidate table does not decode");
-            const double e = target.of(measure_accuracy(r, lut, accuracy));
+            const double e = target.of(measure_accuracy(r, lut, c.accuracy));
             choice.tried.push_back({{"resolution", n}, {"bits", bits}, {"mean_error", e}, {"lut_bytes", bytes.size()}});
             std::fprintf(stderr, "lucent: max-error: N %u, %u bits: mean error %.5g %s (target %.5g), %zu bytes\n", n, bits, e,
                          target.unit_name(), target.value, bytes.size());
@@ -195,7 +211,7 @@ struct BytesChoice {
 // resolution, so the search stops at the first resolution where even its
 // smallest candidate is over the budget. Measured on one mesh's table, as
 // run_to_cells() bakes it, with the codec the bake writes.
-BytesChoice choose_for_bytes(const Scene& scene, CellsJob job, const ChordsJob& chords_job, bool exact, uint64_t budget,
+BytesChoice choose_for_bytes(const Scene& scene, const CellsJob& job, const ChordsJob& chords_job, bool exact, uint64_t budget,
                              uint32_t largest, const std::vector<double>& tolerances, LutCodec codec) {
     BytesChoice choice;
     // Steps of at most 1.25 in N (about 2.4 in bytes, which grow as N^4),
@@ -203,25 +219,15 @@ BytesChoice choose_for_bytes(const Scene& scene, CellsJob job, const ChordsJob& 
     // most, the rest together less than as much again.
     for (uint32_t n : {8u, 10u, 12u, 14u, 16u, 20u, 24u, 28u, 32u, 40u, 48u, 56u, 64u, 80u, 96u, 112u, 128u, 160u, 192u, 224u, 256u}) {
         if (n > largest) break;
-        job.resolution = n;
-        job.on_stage = nullptr;
-        const CellsResult r = run_to_cells(scene, job);
-        const ChordTable table = exact ? exact_chords(r.solid_ptrs, r.cells, chords_job) : voxel_chords(r.voxels, r.cells, chords_job);
-        std::vector<std::string> names;
-        if (chords_job.merge_media) names.push_back("all media");
-        else
-            for (const Solid& sld : r.solids) names.push_back(sld.name);
-        AccuracyJob accuracy;
-        accuracy.light_directions = 16;
-        accuracy.sigma = media_sigma(scene, r);
-        if (chords_job.merge_media) accuracy.sigma.resize(1);
+        const Candidate c = bake_candidate(scene, job, chords_job, exact, n);
+        const CellsResult& r = c.cells;
         // The largest tolerance first: the smallest table of this resolution.
         std::vector<std::pair<uint32_t, double>> candidates;
         for (auto t = tolerances.rbegin(); t != tolerances.rend(); ++t) candidates.push_back({8u, *t});
         candidates.push_back({16u, 0.5});
         uint64_t smallest_here = UINT64_MAX;
         for (const auto& [bits, tolerance] : candidates) {
-            const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, chords_job.endpoints, table, bits, names, tolerance), codec);
+            const std::vector<uint8_t> bytes = encode_lut(make_lut(r.cells, chords_job.endpoints, c.table, bits, c.names, tolerance), codec);
             smallest_here = std::min<uint64_t>(smallest_here, bytes.size());
             if (bytes.size() > budget) {
                 choice.tried.push_back({{"resolution", n}, {"bits", bits}, {"code_tolerance", tolerance}, {"lut_bytes", bytes.size()},
@@ -232,7 +238,7 @@ BytesChoice choose_for_bytes(const Scene& scene, CellsJob job, const ChordsJob& 
             }
             Lut lut;
             if (lut_load(bytes.data(), bytes.size(), lut) != LutResult::ok) throw Error(Status::runtime, "a candidate table does not decode");
-            const double e = measure_accuracy(r, lut, accuracy).lut.diagonal.mean;
+            const double e = measure_accuracy(r, lut, c.accuracy).lut.diagonal.mean;
             choice.tried.push_back({{"resolution", n}, {"bits", bits}, {"code_tolerance", tolerance}, {"lut_bytes", bytes.size()},
                                     {"mean_error", e}});
             std::fprintf(stderr, "lucent: max-bytes: N %u, %u bits, tolerance %g: %zu bytes, mean error %.5g of the diagonal\n", n, bits,

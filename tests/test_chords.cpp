@@ -855,6 +855,76 @@ TEST_CASE("a chord ending at a vertex over a triangle in its plane keeps that pi
     CHECK(one == plain);
 }
 
+TEST_CASE("chords in a face's plane are clipped exactly along a shared diagonal and past a needle and when shorter than the clearances",
+          "[chords][extremes]") {
+    // Found by review. Lattice points are mesh units (unit_step_grid()).
+    // One chord from P to Q: a fan without clearances, one with the ends'
+    // clearances, and thickness().
+    struct Three {
+        double plain = -1.0, cleared = -1.0, one = -1.0;
+    };
+    auto three = [](const ChordTracer& tracer, const Vec3& P, const Vec3& Q) {
+        Three r;
+        const std::vector<Vec3> points{Q, P};
+        const std::vector<float> clearance = tracer.end_clearances(points.data(), 2);
+        tracer.fan(P, points.data(), 1, true, &r.plain);
+        tracer.fan(P, points.data(), 1, true, &r.cleared, clearance.data(), clearance[1]);
+        tracer.thickness(P, Q, true, &r.one);
+        return r;
+    };
+    SECTION("a pyramid's base split along its diagonal: a chord in the base along it is inside all its length") {
+        // The base (narrower than two of this grid's one voxel, so traced,
+        // not taken as a flat face) holds P and Q within 1e-7 steps of the
+        // diagonal V1 V2. In double the two triangles' bounds on that edge disagreed
+        // by the products' rounding and left half the chord, or all of it,
+        // outside.
+        Solid s;
+        const Vec3 V1{-380000011, -290000017, 0}, V2{390000023, 310000006, 0};
+        const Vec3 X{370000001, -330000007, 0}, Y{-360000019, 320000011, 0}, apex{3, 5, -2e8};
+        s.points = {V1, X, V2, Y, apex};
+        s.triangles = {{0, 1, 2}, {0, 2, 3}, {1, 0, 4}, {2, 1, 4}, {3, 2, 4}, {0, 3, 4}};
+        const ChordTracer tracer({&s}, unit_step_grid());
+        const Vec3 P{-256914508, -194089236, 0};
+        for (const Vec3& Q : {Vec3{-191078069, -142788115, 0}, Vec3{158141283, 129330859, 0}}) {
+            const Three r = three(tracer, P, Q);
+            const double chord = length(sub(Q, P));
+            CAPTURE(chord, r.plain, r.cleared, r.one);
+            CHECK(std::fabs(r.plain - chord) <= 1e-9 * chord);
+            CHECK(r.cleared == r.plain);
+            CHECK(r.one == r.plain);
+        }
+    }
+    SECTION("a needle face at the chord's end, reached from outside it: no sliver") {
+        // Face Q B A of a thin tetrahedron is a needle at Q (1e-5 rad) in
+        // z = 0; the chord from P reaches Q in that plane, 1e-5 rad off the
+        // needle, touching the solid only at Q. In double its edge A Q gave
+        // t = 1 - 6.6e-12 (a piece of 0.0016 steps) when the traversal
+        // visited the face, and nothing with the end's box cut.
+        Solid s;
+        const Vec3 Q{-100000007, -150000013, 0}, A{19999228, 10000561, 0}, B{19997628, 10001761, 0}, C{19999228, 10000561, 1e7};
+        s.points = {Q, A, B, C};
+        s.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+        const ChordTracer tracer({&s}, unit_step_grid());
+        const Three r = three(tracer, Vec3{-243994318, -342004279, 0}, Q);
+        CHECK(r.plain == 0.0);
+        CHECK(r.cleared == 0.0);
+        CHECK(r.one == 0.0);
+    }
+    SECTION("a chord shorter than its ends' clearances, in a sheet's plane within the tolerance") {
+        // 1.4 steps long, 3.5 steps off the sheet's plane (the tolerance is
+        // 4), both ends 1.12 steps clear: the box tests' start passed their
+        // end, and no box was tested at all.
+        Solid s;
+        s.points = {{-1000, 0, 1000}, {1000, 0, -1000}, {-1000, 2000, -1000}};
+        s.triangles = {{0, 1, 2}, {0, 2, 1}};
+        const ChordTracer tracer({&s}, unit_step_grid());
+        const Three r = three(tracer, Vec3{3, 0, 3}, Vec3{4, 0, 2});
+        CHECK(r.plain == Approx(std::sqrt(2.0)));
+        CHECK(r.cleared == r.plain);
+        CHECK(r.one == r.plain);
+    }
+}
+
 TEST_CASE("the AVX2 and baseline traversals give the same table to the bit", "[chords]") {
     // On a CPU without AVX2 both tracers take the baseline; the case then
     // only checks that LUCENT_NO_AVX2 changes nothing.

@@ -73,10 +73,6 @@ struct Lattice {
     }
 };
 
-// The shortest piece of a chord in a face that counts (add_face_overlap()),
-// in lattice steps: far below the snapping's half step.
-constexpr double min_face_piece_steps = 1e-3;
-
 // A triangle as the build makes it.
 struct Triangle {
     int32_t v[3][3];    // vertices, lattice
@@ -258,9 +254,10 @@ struct Ray {
     // vertex change no part of the chord (see traverse()) unless it lies in
     // the plane of one and runs over it, and then it does so from that
     // triangle's far edge on, at least twice the clearance from the end
-    // (clearance()): the box test still meets it before end_scale. Every
-    // other triangle lies beyond that too. So the leaves at the end, which
-    // every chord of a fan entered, are left out as the origin's are.
+    // (clearance()), or from its start when that is over the triangle too:
+    // either way the box test still meets it before end_scale. Every other
+    // triangle lies beyond that too. So the leaves at the end, which every
+    // chord of a fan entered, are left out as the origin's are.
     float t_end = 1.0f + box_t_margin;
     double length = 0.0;  // |d|
 
@@ -278,8 +275,14 @@ struct Ray {
         length = std::sqrt(df[0] * df[0] + df[1] * df[1] + df[2] * df[2]);
         end_scale = length > 0.0 ? float(1.0 - std::min(0.5, double(end_clearance) / length)) : 1.0f;
         t_end = end_clearance >= 1.0f && length > 0.0 ? end_scale : 1.0f + box_t_margin;
+        // Both ends' clearances can exceed a short chord (t_start past
+        // t_end): no triangle is then crossed, but a chord under about 14
+        // steps can still lie in a plane within the tolerance, over a
+        // triangle clear of both ends; every widened box holding that
+        // triangle holds all of the chord, so one t of it is enough.
         t_start = start_clearance >= 1.0f && length > 0.0 ? float(std::min(1.0, double(start_clearance) / length))
                                                           : -box_t_margin;
+        t_end = std::max(t_end, t_start);
     }
 };
 
@@ -310,29 +313,32 @@ inline double plane_dq(const double nf[3], double dp, const int64_t d[3]) {
 void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_t d[3], Ray& s) {
     const size_t k = dropped_axis(tri.n);
     const size_t u = (k + 1) % 3, w = (k + 2) % 3;
-    const double f = tri.n[k] > 0 ? 1.0 : -1.0;
+    const int64_t sign = tri.n[k] > 0 ? 1 : -1;
     double t0 = 0.0, t1 = 1.0;
     for (size_t e = 0; e < 3 && t0 < t1; ++e) {
         const int32_t* a = tri.v[e];
         const int32_t* b = tri.v[(e + 1) % 3];
-        const double eu = double(b[u]) - a[u], ew = double(b[w]) - a[w];
-        // f * orient2d(a, b, p + t d) >= 0 on the triangle's side.
-        const double c0 = f * (eu * (double(P[w]) - a[w]) - ew * (double(P[u]) - a[u]));
-        const double c1 = f * (eu * double(d[w]) - ew * double(d[u]));
-        if (c1 == 0.0) {
-            if (c0 < 0.0) return;
-        } else if (c1 > 0.0) {
-            t0 = std::max(t0, -c0 / c1);
+        // sign * orient2d(a, b, p + t d) = c0 + t c1 >= 0 on the triangle's
+        // side, exactly: every factor is below 2^31 (a lattice difference),
+        // so each product is below 2^62 and each difference fits 63 bits.
+        // Exact, two triangles sharing an edge get the same t for it (their
+        // c0 and c1 are negated), so their pieces meet without a gap, and an
+        // edge ending at the chord's end gives t = 1 exactly, so a chord that
+        // only touches a triangle at its end vertex gets no piece of it. (In
+        // double, the products' rounding had left gaps along a face's
+        // diagonal and slivers at the end.)
+        const int64_t eu = int64_t(b[u]) - a[u], ew = int64_t(b[w]) - a[w];
+        const int64_t c0 = sign * (eu * (P[w] - a[w]) - ew * (P[u] - a[u]));
+        const int64_t c1 = sign * (eu * d[w] - ew * d[u]);
+        if (c1 == 0) {
+            if (c0 < 0) return;
+        } else if (c1 > 0) {
+            t0 = std::max(t0, double(-c0) / double(c1));
         } else {
-            t1 = std::min(t1, -c0 / c1);
+            t1 = std::min(t1, double(-c0) / double(c1));
         }
     }
-    // A line through a vertex of the triangle that only touches it there
-    // clips, in double, to a sliver of a rounding step, which would make the
-    // answer depend on whether that triangle was visited (the box tests
-    // stop short of the end's triangles when the end has a clearance):
-    // pieces below a thousandth of a lattice step are not kept.
-    if ((t1 - t0) * s.length > min_face_piece_steps) add_interval(s.on_face, t0, t1, tri.medium);
+    if (t1 > t0) add_interval(s.on_face, t0, t1, tri.medium);
 }
 
 // The chord's piece in the triangle when it lies in the plane within the

@@ -119,12 +119,9 @@ Candidate bake_candidate(const Scene& scene, CellsJob job, const ChordsJob& chor
     c.cells = run_to_cells(scene, job);
     const CellsResult& r = c.cells;
     c.table = exact ? exact_chords(r.solid_ptrs, r.cells, chords_job) : voxel_chords(r.voxels, r.cells, chords_job);
-    if (chords_job.merge_media) c.names.push_back("all media");
-    else
-        for (const Solid& sld : r.solids) c.names.push_back(sld.name);
+    c.names = channel_names(r, chords_job.merge_media);
     c.accuracy.light_directions = 16;
-    c.accuracy.sigma = media_sigma(scene, r);
-    if (chords_job.merge_media) c.accuracy.sigma.resize(1);
+    c.accuracy.sigma = media_sigma(scene, r, chords_job.merge_media);
     return c;
 }
 
@@ -199,7 +196,6 @@ struct BytesChoice {
     uint64_t bytes = 0;
     double mean_error = 0.0;  // of the diagonal
     bool met = false;
-    uint64_t smallest = 0;  // the smallest candidate's bytes (when none fits)
     nlohmann::ordered_json tried = nlohmann::ordered_json::array();
 };
 
@@ -214,9 +210,12 @@ struct BytesChoice {
 BytesChoice choose_for_bytes(const Scene& scene, const CellsJob& job, const ChordsJob& chords_job, bool exact, uint64_t budget,
                              uint32_t largest, const std::vector<double>& tolerances, LutCodec codec) {
     BytesChoice choice;
-    // Steps of at most 1.25 in N (about 2.4 in bytes, which grow as N^4),
-    // so a budget is not left far from used; the largest N tried costs the
-    // most, the rest together less than as much again.
+    // Steps of at most 1.25 in N, so a budget is not left far from used:
+    // pairs grow as N^4 (2.4 times a step), bytes a little slower (the one-
+    // medium bottle: 2.6 times from N = 24 to 32, where pairs grow 3.2). The
+    // chords of the largest N tried cost the most, and all the smaller ones
+    // together about as much again (N^4 summed over the list below 56 is
+    // 1.03 times 56^4).
     for (uint32_t n : {8u, 10u, 12u, 14u, 16u, 20u, 24u, 28u, 32u, 40u, 48u, 56u, 64u, 80u, 96u, 112u, 128u, 160u, 192u, 224u, 256u}) {
         if (n > largest) break;
         const Candidate c = bake_candidate(scene, job, chords_job, exact, n);
@@ -252,7 +251,6 @@ BytesChoice choose_for_bytes(const Scene& scene, const CellsJob& job, const Chor
                 choice.mean_error = e;
             }
         }
-        if (choice.smallest == 0 || smallest_here < choice.smallest) choice.smallest = smallest_here;
         if (smallest_here > budget) break;
     }
     return choice;
@@ -330,9 +328,12 @@ int run_bake(const Args& args) {
         const BytesChoice choice =
             choose_for_bytes(scene, job, chords_job, thickness == "exact", budget, largest, tolerances, codec);
         if (choice.tried.empty()) throw Error(Status::usage, "--max-bytes: --resolution must allow at least 8");
-        if (!choice.met)
+        if (!choice.met) {
+            uint64_t smallest = UINT64_MAX;
+            for (const auto& t : choice.tried) smallest = std::min(smallest, t["lut_bytes"].get<uint64_t>());
             throw Error(Status::invalid_input, "--max-bytes " + args.get("max-bytes") + ": no table fits; the smallest tried (N 8) has " +
-                                                   std::to_string(choice.smallest) + " bytes");
+                                                   std::to_string(smallest) + " bytes");
+        }
         job.resolution = choice.resolution;
         bits = choice.bits;
         code_tolerance = choice.code_tolerance;
@@ -376,12 +377,7 @@ int run_bake(const Args& args) {
             table = thickness == "exact" ? exact_chords(r.solid_ptrs, r.cells, chords_job)
                                          : voxel_chords(r.voxels, r.cells, chords_job);
         }
-        std::vector<std::string> names;
-        if (chords_job.merge_media) {
-            names.push_back("all media");
-        } else {
-            for (const Solid& s : r.solids) names.push_back(s.name);
-        }
+        const std::vector<std::string> names = channel_names(r, chords_job.merge_media);
         // --scene-lights: the scene's directional lights in this mesh's space,
         // once per instance (a vector maps through the inverse linear part).
         FixedLights mesh_lights = lights;

@@ -190,7 +190,6 @@ int run_study(const Args& args) {
         auto t0 = std::chrono::steady_clock::now();
         const CellsResult r = run_to_cells(scene, job);
         const double cells_seconds = seconds_since(t0);
-        const std::vector<std::array<double, 3>> sigma = media_sigma(scene, r);
         // Past the format's limits (more than 65535 cells) or the chord
         // table's memory cap, this resolution is skipped, not the study.
         try {
@@ -210,12 +209,8 @@ int run_study(const Args& args) {
                 continue;
             }
             const bool merged = media == "merged";
-            std::vector<std::string> names;
-            if (merged) names.push_back("all media");
-            else
-                for (const Solid& s : r.solids) names.push_back(s.name);
-            accuracy_job.sigma = sigma;
-            if (merged) accuracy_job.sigma.resize(1);
+            const std::vector<std::string> names = channel_names(r, merged);
+            accuracy_job.sigma = media_sigma(scene, r, merged);
             for (const std::string& thickness : thickness_list)
                 for (const std::string& ep_name : endpoints_list) {
                     ChordsJob cj;

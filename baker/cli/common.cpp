@@ -34,7 +34,7 @@ Endpoints endpoints_from(const Args& args) {
     throw Error(Status::usage, "--endpoints must be surface or center, not '" + endpoints + "'");
 }
 
-std::vector<std::array<double, 3>> media_sigma(const Scene& scene, const CellsResult& result) {
+std::vector<std::array<double, 3>> media_sigma(const Scene& scene, const CellsResult& result, bool merged) {
     std::vector<std::array<double, 3>> out;
     for (const Solid& s : result.solids) {
         std::array<double, 3> sigma{1.0, 1.0, 1.0};
@@ -46,7 +46,15 @@ std::vector<std::array<double, 3>> media_sigma(const Scene& scene, const CellsRe
         }
         out.push_back(sigma);
     }
+    if (merged) out.resize(1);
     return out;
+}
+
+std::vector<std::string> channel_names(const CellsResult& result, bool merged) {
+    if (merged) return {"all media"};
+    std::vector<std::string> names;
+    for (const Solid& s : result.solids) names.push_back(s.name);
+    return names;
 }
 
 bool is_baked_gltf(const std::string& path) {

@@ -38,8 +38,13 @@ const BakedTable& chosen_table(const BakedAsset& asset, const Args& args);
 
 // Each baked medium's sigma per colour (KHR_materials_volume, per mesh
 // unit), as the error metric's AccuracyJob::sigma wants it; a medium with
-// no attenuation gets 1 per mesh unit.
-std::vector<std::array<double, 3>> media_sigma(const Scene& scene, const CellsResult& result);
+// no attenuation gets 1 per mesh unit. Merged (one channel for all media,
+// --media merged), the first medium's alone.
+std::vector<std::array<double, 3>> media_sigma(const Scene& scene, const CellsResult& result, bool merged = false);
+
+// The names of a table's channels: each baked medium's, or "all media" for
+// the one channel of merged media.
+std::vector<std::string> channel_names(const CellsResult& result, bool merged);
 
 // --threads K: limits TBB while the returned object lives (null: all cores).
 std::unique_ptr<tbb::global_control> thread_limit_from(const Args& args);

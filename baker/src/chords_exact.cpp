@@ -1510,6 +1510,22 @@ size_t ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, b
     return impl_->fan(origin, targets, count, merged, out, clearances, origin_clearance, scratch);
 }
 
+// The squared distance from q to tri's edges, but those ending at vertex
+// `skip` (0..2; 3 skips none). Lattice coordinates are exact in double; the
+// nearest points round within 1e-6 lattice steps.
+static double distance2_to_edges(const int64_t q[3], const ExactTriangle& tri, uint32_t skip) {
+    const Vec3 p{double(q[0]), double(q[1]), double(q[2])};
+    double best = INFINITY;
+    for (uint32_t e = 0; e < 3; ++e) {
+        if (e == skip || (e + 1) % 3 == skip) continue;
+        const int32_t* a = tri.v[e];
+        const int32_t* b = tri.v[(e + 1) % 3];
+        const Vec3 va{double(a[0]), double(a[1]), double(a[2])}, vb{double(b[0]), double(b[1]), double(b[2])};
+        best = std::min(best, distance_squared(p, nearest_on_segment(p, va, vb)));
+    }
+    return best;
+}
+
 // Squared distance from the lattice point q to the triangle: the plane's,
 // when q projects inside the triangle (decided exactly: the three signs of
 // n . (edge x (q - start)) in 128-bit integers, |n . (q - a)| too), else the
@@ -1534,33 +1550,7 @@ static double distance2_to_triangle(const int64_t q[3], const ExactTriangle& tri
         const double h = double(height);
         return h * h / n2;
     }
-    // Lattice coordinates are exact in double; the nearest points round
-    // within 1e-6 lattice steps.
-    const Vec3 p{double(q[0]), double(q[1]), double(q[2])};
-    double best = INFINITY;
-    for (size_t e = 0; e < 3; ++e) {
-        const int32_t* a = tri.v[e];
-        const int32_t* b = tri.v[(e + 1) % 3];
-        const Vec3 va{double(a[0]), double(a[1]), double(a[2])}, vb{double(b[0]), double(b[1]), double(b[2])};
-        best = std::min(best, distance_squared(p, nearest_on_segment(p, va, vb)));
-    }
-    return best;
-}
-
-// The squared distance from q to the edges of tri that do not end at q
-// (tri has q as a vertex): where a chord to q lying in tri's plane begins
-// to run over tri.
-static double distance2_to_far_edges(const int64_t q[3], const ExactTriangle& tri) {
-    const Vec3 p{double(q[0]), double(q[1]), double(q[2])};
-    double best = INFINITY;
-    for (size_t e = 0; e < 3; ++e) {
-        const int32_t* a = tri.v[e];
-        const int32_t* b = tri.v[(e + 1) % 3];
-        if ((a[0] == q[0] && a[1] == q[1] && a[2] == q[2]) || (b[0] == q[0] && b[1] == q[1] && b[2] == q[2])) continue;
-        const Vec3 va{double(a[0]), double(a[1]), double(a[2])}, vb{double(b[0]), double(b[1]), double(b[2])};
-        best = std::min(best, distance_squared(p, nearest_on_segment(p, va, vb)));
-    }
-    return best;
+    return distance2_to_edges(q, tri, 3);
 }
 
 // Half the distance, in lattice steps, from Q to the nearest triangle that
@@ -1603,8 +1593,10 @@ double ChordTracer::Impl::clearance(const int64_t Q[3]) const {
         }
         for (uint32_t k = node.first; k < node.first + node.count; ++k) {
             const ExactTriangle& tri = triangles[k];
-            if (!has_vertex(tri, Q)) best2 = std::min(best2, distance2_to_triangle(Q, tri));
-            else best2 = std::min(best2, distance2_to_far_edges(Q, tri));
+            // With Q as a vertex, its far edge: where a chord to Q lying in
+            // the triangle's plane begins to run over it.
+            const uint32_t at = uint32_t(vertex_index(tri, Q));
+            best2 = std::min(best2, at < 3 ? distance2_to_edges(Q, tri, at) : distance2_to_triangle(Q, tri));
         }
     }
     if (!std::isfinite(best2)) return double(lattice_half);

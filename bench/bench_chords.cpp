@@ -7,9 +7,12 @@
 //              then the hits sorted and swept by their facing. Not exact (an
 //              edge hit can come back twice or not at all); it is the speed
 //              of the obvious fast loop.
-// The chords are whole columns of the table (every 16th column: all chords
-// (i, j), i < j, from cell j), so each engine gets the fans a bake has. The
-// reference runs on every k-th of them, about 3000 (it is slow).
+// The chords are whole columns of the table (all chords (i, j), i < j, from
+// cell j; a sixteenth of the columns: 32 consecutive ones of every 512), so
+// each engine gets the fans a bake has; lucent traces them as its bake
+// does, a block of 32 columns at a time (ChordTracer::columns()), Embree
+// fan by fan. The reference runs on every k-th of them, about 3000 (it is
+// slow).
 // Then the bake of each sample end to end (cells, exact chords on all
 // threads, LUT encode) with its peak RSS, and the goal: the bottle at 56 in
 // under 3 s. Last, the voxel engine (--thickness voxel) on each whole table
@@ -186,7 +189,8 @@ static int run_bench(int argc, char** argv) {
     const std::string dir = argc > 1 ? argv[1] : "samples";
     const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 3;
     const Scene scenes[] = {{"cube-cavity", 25}, {"torus", 60}, {"bottle", 56}};
-    std::printf("bench_chords: one thread unless stated; median of %d runs; chords = every 16th column of the table\n", runs);
+    std::printf("bench_chords: one thread unless stated; median of %d runs; chords = 32 of every 512 columns of the table\n",
+                runs);
     std::printf("%-12s %4s %6s %9s | %9s %9s %9s | %7s %7s\n", "scene", "N", "M", "chords", "lucent/s", "embree/s",
                 "cgal/s", "x embree", "x cgal");
     std::vector<std::string> bake_lines, voxel_lines;
@@ -200,11 +204,17 @@ static int run_bench(int argc, char** argv) {
         std::vector<Vec3> points(m);
         for (uint32_t i = 0; i < m; ++i) points[i] = cells[i].point;
         const size_t media = r.solids.size();
+        // Blocks [j0, j1) of 32 columns, one every 512.
+        std::vector<std::pair<uint32_t, uint32_t>> blocks;
         std::vector<uint32_t> columns;
         uint64_t chords = 0;
-        for (uint32_t j = 1; j < m; j += 16) {
-            columns.push_back(j);
-            chords += j;
+        for (uint32_t j0 = 1; j0 < m; j0 += 512) {
+            const uint32_t j1 = std::min(m, j0 + 32);
+            blocks.emplace_back(j0, j1);
+            for (uint32_t j = j0; j < j1; ++j) {
+                columns.push_back(j);
+                chords += j;
+            }
         }
         // One-thread measurements in their own scope: Embree's device with
         // threads=1 limits TBB to one thread while it lives.
@@ -220,11 +230,14 @@ static int run_bench(int argc, char** argv) {
         const std::vector<float> clearances = tracer.end_clearances(points.data(), m);
         const double t_clearances = seconds_since(c0);
         {
-            // fan() runs on the calling thread: one thread, as Embree's device.
+            // columns() runs on the calling thread: one thread, as Embree's
+            // device. Its results are copied out, as fan() writes them.
+            const lucent::ChordTracer::ColumnSink add = [&](uint32_t, uint32_t i0, uint32_t count, const double* values) {
+                std::copy(values, values + size_t(count) * media, out.begin() + ptrdiff_t(size_t(i0) * media));
+            };
             for (int run = 0; run < runs; ++run) {
                 auto t0 = Clock::now();
-                for (uint32_t j : columns)
-                    tracer.fan(points[j], points.data(), j, false, out.data(), clearances.data(), clearances[j]);
+                for (const auto& [j0, j1] : blocks) tracer.columns(points.data(), clearances.data(), j0, j1, false, add);
                 t_fast.push_back(seconds_since(t0));
                 std::vector<Hit> h;
                 t0 = Clock::now();

@@ -656,6 +656,72 @@ TEST_CASE("a fan of chords gives what its chords give one by one, to the bit", "
     CHECK(differ == 0);
 }
 
+TEST_CASE("columns traced a block of targets at a time give the bits of fans traced column by column", "[chords]") {
+    // ChordTracer::columns() keeps each origin's prepared state while it
+    // traces a block of origins a target block at a time; blocks start and
+    // end anywhere (odd sizes, past the target block of 256), and a box in
+    // box has chords answered in flat faces.
+    Primitive boxes;
+    add_tiled_box(boxes, 0, 10, false);
+    add_tiled_box(boxes, 3, 7, true);
+    struct Case {
+        const char* name;
+        Scene scene;
+        uint32_t n;
+    };
+    std::vector<Case> cases;
+    cases.push_back({"bottle", make_sample("bottle"), 24});
+    cases.push_back({"box in box", scene_of_media({boxes}), 12});
+    for (const Case& c : cases) {
+        const CellsResult r = cells_of(c.scene, c.n);
+        const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+        std::vector<Vec3> points;
+        for (const Cell& cell : r.cells.cells) points.push_back(cell.point);
+        const uint32_t m = uint32_t(points.size());
+        REQUIRE(m > 600);
+        const std::vector<float> clearances = tracer.end_clearances(points.data(), m);
+        for (bool merged : {false, true}) {
+            for (bool cleared : {false, true}) {
+                const size_t outputs = merged ? 1 : tracer.media();
+                const float* clear = cleared ? clearances.data() : nullptr;
+                // Each entry's value and how many times it was handed over.
+                std::vector<double> got(packed_count(m) * outputs, -1.0);
+                std::vector<uint8_t> times(packed_count(m));
+                size_t outside = 0;
+                const ChordTracer::ColumnSink sink = [&](uint32_t j, uint32_t i0, uint32_t count, const double* values) {
+                    for (uint32_t k = 0; k < count; ++k) {
+                        const uint32_t i = i0 + k;
+                        if (j >= m || i >= j) {
+                            ++outside;
+                            continue;
+                        }
+                        ++times[packed_index(i, j)];
+                        for (size_t ch = 0; ch < outputs; ++ch) got[packed_index(i, j) * outputs + ch] = values[k * outputs + ch];
+                    }
+                };
+                // Blocks of 1, 7, 300 and the rest, in an order that is not
+                // the columns'.
+                const uint32_t cuts[] = {0, 1, 8, 308, m};
+                for (size_t b : {3, 0, 2, 1}) tracer.columns(points.data(), clear, cuts[b], cuts[b + 1], merged, sink);
+                size_t differ = 0, not_once = 0;
+                std::vector<double> fan(size_t(m) * outputs);
+                for (uint32_t j = 0; j < m; ++j) {
+                    tracer.fan(points[j], points.data(), j, merged, fan.data(), clear, clear ? clear[j] : 0.0f);
+                    for (uint32_t i = 0; i < j; ++i) {
+                        not_once += times[packed_index(i, j)] != 1;
+                        for (size_t ch = 0; ch < outputs; ++ch)
+                            differ += got[packed_index(i, j) * outputs + ch] != fan[size_t(i) * outputs + ch];
+                    }
+                }
+                CAPTURE(c.name, merged, cleared, m);
+                CHECK(outside == 0);
+                CHECK(not_once == 0);
+                CHECK(differ == 0);
+            }
+        }
+    }
+}
+
 TEST_CASE("the EXR export holds the full symmetric table in mesh units", "[chords]") {
     const CellsResult r = cells_of(make_sample("bottle"), 12);
     ChordsJob job;

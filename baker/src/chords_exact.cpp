@@ -8,6 +8,7 @@
 #include "lucent/packed.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -499,17 +500,25 @@ struct OriginFace {
     uint32_t region;
 };
 
+// What every chord of a fan shares, from its origin alone
+// (Impl::prepare_origin()). ChordTracer::columns() keeps one for each
+// origin of a block of fans while it traces them a block of targets at a
+// time.
+struct FanOrigin {
+    std::vector<OriginFace> faces;   // Impl::origin_ring()'s
+    std::vector<RingTriangle> ring;  // the triangles with the origin as a vertex (Impl::origin_ring())
+    std::vector<int> start_winding;  // each medium's winding number at the (shifted) origin
+};
+
 struct FanScratch {
-    std::vector<OriginFace> faces;     // Impl::origin_ring()'s
+    FanOrigin origin;                  // the fan being traced
     std::vector<uint32_t> seen_faces;  // the regions origin_ring() has tested
     size_t ray_target[packet];         // the target of each ray of a packet
     std::vector<StackEntry> stack;
     std::vector<uint32_t> ray_stack;  // a single ray's traversal of a subtree
     Ray rays[packet];
-    std::vector<RingTriangle> ring;  // the triangles with the origin as a vertex (Impl::origin_ring())
     std::vector<Interval> inside;
     std::vector<int> winding;
-    std::vector<int> start_winding;
 };
 
 }  // namespace
@@ -549,8 +558,15 @@ struct ChordTracer::Impl {
     bool full_in_face(const FanScratch& s, const int64_t P[3], const int64_t d[3], bool merged) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
     void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
+    void prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s) const;
     size_t fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
                float origin_clearance, FanScratch& s) const;
+    size_t trace_fan(const Vec3& origin, const int64_t P[3], const Vec3* targets, size_t count, bool merged,
+                     double* out, const float* clearances, float origin_clearance, FanScratch& s) const;
+    // Targets a block in columns(): 64 to 1024 measured alike on the bottle.
+    static constexpr uint32_t column_target_block = 256;
+    void columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
+                 const ColumnSink& sink, FanScratch& s) const;
     double clearance(const int64_t Q[3]) const;
     void sweep(Ray& ray, bool merged, double chord_length, double* result, FanScratch& s) const;
 };
@@ -1261,7 +1277,7 @@ inline uint32_t ray_node_mask(const WideNode& node, const float o[3], const floa
 #pragma GCC pop_options
 #endif
 
-// The rays' crossings of the triangles in s.ring (those with P as a vertex),
+// The rays' crossings of the triangles in s.origin.ring (those with P as a vertex),
 // then the traversal for every other triangle.
 void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count) const {
     ring_crossings(P, s, count);
@@ -1279,9 +1295,9 @@ void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count
 // float box holds its vertices' lattice points rounded to float, rounding
 // being monotonic.
 void ChordTracer::Impl::origin_ring(const int64_t P[3], FanScratch& s) const {
-    std::vector<RingTriangle>& ring = s.ring;
+    std::vector<RingTriangle>& ring = s.origin.ring;
     ring.clear();
-    s.faces.clear();
+    s.origin.faces.clear();
     s.seen_faces.clear();
     if (nodes.empty()) return;
     const float p[3] = {float(P[0]), float(P[1]), float(P[2])};
@@ -1309,7 +1325,7 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], FanScratch& s) const {
                 const TrianglePlane& plane = planes[regions[region].plane];
                 const double dp = plane_dp(plane, Pf);
                 if (std::fabs(dp) <= face_steps * plane.n_length && over_region(regions[region], P))
-                    s.faces.push_back(
+                    s.origin.faces.push_back(
                         OriginFace{{plane.nf[0], plane.nf[1], plane.nf[2]}, dp, face_steps * plane.n_length, region});
             }
             const size_t v = vertex_index(tri, P);
@@ -1328,13 +1344,13 @@ void ChordTracer::Impl::origin_ring(const int64_t P[3], FanScratch& s) const {
     }
 }
 
-// The crossings of rays [0, count) with the triangles of s.ring, at t = 0,
+// The crossings of rays [0, count) with the triangles of s.origin.ring, at t = 0,
 // and their pieces in those triangles where they lie in the plane: decided
 // exactly by origin_vertex_side(), from the triangle's other two vertices,
 // so the traversal skips these triangles (and, past the origin's
 // clearance, the boxes around it).
 void ChordTracer::Impl::ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const {
-    for (const RingTriangle& ring : s.ring) {
+    for (const RingTriangle& ring : s.origin.ring) {
         const ExactTriangle& tri = triangles[ring.k];
         const TrianglePlane& plane = planes[ring.k];
         for (size_t r = 0; r < count; ++r) {
@@ -1348,17 +1364,17 @@ void ChordTracer::Impl::ring_crossings(const int64_t P[3], FanScratch& s, size_t
 }
 
 // The winding number of each medium at the (shifted) origin P: minus the
-// sum of the crossings of a ray from P to past every triangle. s.ring is P's.
+// sum of the crossings of a ray from P to past every triangle. s.origin.ring is P's.
 void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const {
     Ray& ray = s.rays[0];
     // Straight up to the lattice's top face, past every triangle (the grid
     // maps within 0.99 of it, so no crossing lies at the ray's end, t = 1,
     // which the traversal leaves out).
     ray.aim(0, 0, int64_t(lattice_half) - P[2], 0.0f, start_clearance);
-    s.start_winding.assign(media, 0);
+    s.origin.start_winding.assign(media, 0);
     if (ray.d[2] <= 0 || triangles.empty()) return;
     traverse(P, s, 1);
-    for (const LineCrossing& c : ray.crossings) s.start_winding[c.medium] -= c.delta;
+    for (const LineCrossing& c : ray.crossings) s.origin.start_winding[c.medium] -= c.delta;
 }
 
 // Whether the chord from the fan's origin along d lies in a flat face of
@@ -1367,7 +1383,7 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, float s
 // it, and over the face. Then it is inside along all of its length.
 bool ChordTracer::Impl::full_in_face(const FanScratch& s, const int64_t P[3], const int64_t d[3], bool merged) const {
     uint64_t media_in = 0;  // the first 64 media, one bit each
-    for (const OriginFace& face : s.faces) {
+    for (const OriginFace& face : s.origin.faces) {
         if (!(std::fabs(plane_dq(face.nf, face.dp, d)) <= face.tolerance)) continue;
         const FaceRegion& region = regions[face.region];
         const int64_t Q[3] = {P[0] + d[0], P[1] + d[1], P[2] + d[2]};
@@ -1378,16 +1394,29 @@ bool ChordTracer::Impl::full_in_face(const FanScratch& s, const int64_t P[3], co
     return media <= 64 && media_in == (media == 64 ? ~uint64_t(0) : (uint64_t(1) << media) - 1);
 }
 
+void ChordTracer::Impl::prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s) const {
+    origin_ring(P, s);
+    start_winding(P, s, origin_clearance);
+}
+
 size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
                               const float* clearances, float origin_clearance, FanScratch& s) const {
     const size_t outputs = merged ? 1 : media;
     std::fill(out, out + count * outputs, 0.0);
     if (triangles.empty() || count == 0) return 0;
-    size_t in_faces = 0;
     const auto Po = lattice.snap(origin);
     const int64_t P[3] = {Po[0], Po[1], Po[2]};
-    origin_ring(P, s);
-    start_winding(P, s, origin_clearance);
+    prepare_origin(P, origin_clearance, s);
+    return trace_fan(origin, P, targets, count, merged, out, clearances, origin_clearance, s);
+}
+
+// The chords from origin (P, snapped, with s.origin prepared for it) to
+// targets[0, count) into out, zeroed.
+size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], const Vec3* targets, size_t count,
+                                    bool merged, double* out, const float* clearances, float origin_clearance,
+                                    FanScratch& s) const {
+    const size_t outputs = merged ? 1 : media;
+    size_t in_faces = 0;
     // Packets of the chords that need a traversal: not those of no length,
     // nor those that lie in a flat face all the way (their whole length).
     for (size_t next = 0; next < count;) {
@@ -1397,7 +1426,7 @@ size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t co
             Ray& ray = s.rays[n];
             ray.aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[next] : 0.0f, origin_clearance);
             if (ray.d[0] == 0 && ray.d[1] == 0 && ray.d[2] == 0) continue;
-            if (!s.faces.empty() && full_in_face(s, P, ray.d, merged)) {
+            if (!s.origin.faces.empty() && full_in_face(s, P, ray.d, merged)) {
                 // What sweep() gives a chord inside from t = 0 to 1.
                 std::fill_n(out + next * outputs, outputs, length(sub(targets[next], origin)));
                 ++in_faces;
@@ -1415,6 +1444,45 @@ size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t co
     return in_faces;
 }
 
+// A block of fans a block of targets at a time: for each target block,
+// every origin of [j0, j1) traces its chords to it. A fan sweeps the whole
+// hierarchy, larger than L2 on the bottle; the chords from a block of
+// nearby origins (cells are in Hilbert order) to a block of nearby targets
+// cross one part of it, which then stays in cache for the block's other
+// origins: 13-17% faster than fan by fan on the bottle at 56 (one thread,
+// blocks of 8 to 256 origins and 64 to 1024 targets). The origins'
+// FanOrigin are prepared once and swapped in turn into the scratch.
+void ChordTracer::Impl::columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
+                                const ColumnSink& sink, FanScratch& s) const {
+    const size_t outputs = merged ? 1 : media;
+    thread_local std::vector<FanOrigin> origins;
+    thread_local std::vector<std::array<int64_t, 3>> snapped;
+    thread_local std::vector<double> out;
+    const uint32_t n = j1 - j0;
+    origins.resize(n);
+    snapped.resize(n);
+    out.resize(size_t(column_target_block) * outputs);
+    const bool any = !triangles.empty();
+    for (uint32_t j = j0; any && j < j1; ++j) {
+        snapped[j - j0] = lattice.snap(points[j]);
+        prepare_origin(snapped[j - j0].data(), clearances ? clearances[j] : 0.0f, s);
+        std::swap(s.origin, origins[j - j0]);
+    }
+    for (uint32_t i0 = 0; i0 + 1 < j1; i0 += column_target_block) {
+        for (uint32_t j = std::max(j0, i0 + 1); j < j1; ++j) {
+            const uint32_t count = std::min(column_target_block, j - i0);
+            std::fill_n(out.begin(), size_t(count) * outputs, 0.0);
+            if (any) {
+                std::swap(s.origin, origins[j - j0]);
+                trace_fan(points[j], snapped[j - j0].data(), points + i0, count, merged, out.data(),
+                          clearances ? clearances + i0 : nullptr, clearances ? clearances[j] : 0.0f, s);
+                std::swap(s.origin, origins[j - j0]);
+            }
+            sink(j, i0, count, out.data());
+        }
+    }
+}
+
 // The thickness of one chord from its crossings (any order) and its pieces
 // in faces: the crossings sorted (by t, then medium and sign, a total order,
 // so the sums do not depend on the order they were found in), then swept
@@ -1428,7 +1496,7 @@ void ChordTracer::Impl::sweep(Ray& ray, bool merged, double chord_length, double
         if (a.medium != b.medium) return a.medium < b.medium;
         return a.delta < b.delta;
     });
-    s.winding = s.start_winding;
+    s.winding = s.origin.start_winding;
     size_t nonzero = 0;
     for (int w : s.winding) nonzero += w != 0;
     s.inside.clear();
@@ -1500,14 +1568,25 @@ double ChordTracer::surface_tolerance() const { return surface_steps / impl_->la
 size_t ChordTracer::flat_faces() const { return impl_->regions.size(); }
 double chord_surface_tolerance(const Grid& grid) { return surface_steps / Lattice(grid).scale; }
 
+// One scratch a thread, for fan() and columns() (its rays' lists keep
+// their capacity from fan to fan).
+static FanScratch& thread_scratch() {
+    thread_local FanScratch scratch;
+    return scratch;
+}
+
 void ChordTracer::thickness(const Vec3& p, const Vec3& q, bool merged, double* out) const {
     fan(p, &q, 1, merged, out);
 }
 
 size_t ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
                         const float* clearances, float origin_clearance) const {
-    thread_local FanScratch scratch;
-    return impl_->fan(origin, targets, count, merged, out, clearances, origin_clearance, scratch);
+    return impl_->fan(origin, targets, count, merged, out, clearances, origin_clearance, thread_scratch());
+}
+
+void ChordTracer::columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
+                          const ColumnSink& sink) const {
+    impl_->columns(points, clearances, j0, j1, merged, sink, thread_scratch());
 }
 
 // The squared distance from q to tri's edges, but those ending at vertex
@@ -1619,6 +1698,11 @@ std::vector<float> ChordTracer::end_clearances(const Vec3* points, size_t count)
     return out;
 }
 
+// Columns a block in exact_chords (ChordTracer::columns()): 8 to 256
+// measured alike on the bottle; 32 gives the bottle at 56 300 blocks to
+// balance over the threads.
+constexpr uint32_t column_block = 32;
+
 ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& cells, const ChordsJob& job,
                         uint64_t max_bytes) {
     const uint32_t m = uint32_t(cells.cells.size());
@@ -1628,14 +1712,15 @@ ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& ce
     std::vector<Vec3> points(m);
     for (uint32_t i = 0; i < m; ++i) points[i] = cells.cells[i].endpoint(job.endpoints);
     const std::vector<float> clearances = tracer.end_clearances(points.data(), m);
-    // Column j: one fan from point j.
-    chords_detail::for_each_column(m, job, [&](uint32_t j) {
-        thread_local std::vector<double> out;
-        out.resize(std::max<size_t>(size_t(j) * channels, 1));
-        tracer.fan(points[j], points.data(), j, job.merge_media, out.data(), clearances.data(), clearances[j]);
-        const uint64_t base = packed_count(j);
-        for (uint32_t i = 0; i < j; ++i)
-            for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(out[size_t(i) * channels + c]);
+    // Column j: the fan from point j to the points before it, traced a
+    // block of columns at a time (ChordTracer::columns()).
+    const ChordTracer::ColumnSink store = [&](uint32_t j, uint32_t i0, uint32_t count, const double* values) {
+        const uint64_t base = packed_count(j) + i0;
+        for (uint32_t i = 0; i < count; ++i)
+            for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(values[size_t(i) * channels + c]);
+    };
+    chords_detail::for_each_column_block(m, column_block, job, [&](uint32_t j0, uint32_t j1) {
+        tracer.columns(points.data(), clearances.data(), j0, j1, job.merge_media, store);
     });
     return table;
 }

@@ -9,6 +9,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <string>
 #include <vector>
@@ -31,23 +32,35 @@ inline ChordTable new_table(uint32_t m, size_t channels, uint64_t max_bytes) {
     return table;
 }
 
-// Calls column(j) for every column j < m, in parallel. Column j holds the
-// chords (i, j), i < j, so columns are handed out one at a time (grain 1)
-// for balance; job.on_progress hears the fraction of entries done.
-template <class Column>
-void for_each_column(uint32_t m, const ChordsJob& job, Column&& column) {
+// Calls columns(j0, j1) for consecutive blocks [j0, j1) of `block` columns
+// (the last one shorter) covering every column j < m, in parallel. Column j
+// holds the chords (i, j), i < j, so blocks are handed out one at a time
+// (grain 1) for balance; job.on_progress hears the fraction of entries done.
+template <class Columns>
+void for_each_column_block(uint32_t m, uint32_t block, const ChordsJob& job, Columns&& columns) {
     const uint64_t entries = packed_count(m);
+    const uint32_t blocks = m / block + (m % block != 0);
+    // About one report every 64 columns.
+    const uint32_t report_every = std::max<uint32_t>(1, 64 / block);
     std::atomic<uint64_t> done{0};
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, m, 1), [&](const tbb::blocked_range<uint32_t>& range) {
-        for (uint32_t j = range.begin(); j != range.end(); ++j) {
-            column(j);
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, blocks, 1), [&](const tbb::blocked_range<uint32_t>& range) {
+        for (uint32_t b = range.begin(); b != range.end(); ++b) {
+            const uint32_t j0 = b * block, j1 = std::min(m, j0 + block);
+            columns(j0, j1);
             if (job.on_progress) {
-                const uint64_t d = done.fetch_add(j + 1) + j + 1;
-                if (j % 64 == 0) job.on_progress(double(d) / double(entries));
+                const uint64_t size = packed_count(j1) - packed_count(j0);
+                const uint64_t d = done.fetch_add(size) + size;
+                if (b % report_every == 0) job.on_progress(double(d) / double(entries));
             }
         }
     });
     if (job.on_progress) job.on_progress(1.0);
+}
+
+// Calls column(j) for every column j < m, in parallel (blocks of one).
+template <class Column>
+void for_each_column(uint32_t m, const ChordsJob& job, Column&& column) {
+    for_each_column_block(m, 1, job, [&](uint32_t j0, uint32_t) { column(j0); });
 }
 
 }  // namespace lucent::chords_detail

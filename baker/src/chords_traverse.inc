@@ -97,7 +97,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             for (size_t a = 0; a < 3; ++a) visit.toward_n[a][k] = toward * f.n[a][k];
             visit.reach[k] = start_on_plane ? -INFINITY : float(std::fabs(dp) * 0.9997);
             if (!start_on_plane) continue;
-            // In s.ring, decided by ring_crossings(). (Every ring triangle
+            // In s.origin.ring, decided by ring_crossings(). (Every ring triangle
             // is near in float, its dp's error being below plane_error, and
             // on the plane in double, so none is also decided below.)
             if (has_vertex(tri, P)) {

@@ -128,6 +128,19 @@ public:
     // were answered without a traversal.
     size_t fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
                const float* clearances = nullptr, float origin_clearance = 0.0f) const;
+    // Receives columns()' results: the chords (i0 + k, j), k < count, their
+    // thickness to values[k * outputs + m] (as fan()'s out).
+    using ColumnSink = std::function<void(uint32_t j, uint32_t i0, uint32_t count, const double* values)>;
+    // Columns [j0, j1) of a table: for each j, the fan from points[j] to
+    // points[0, j) (as fan(), with clearances the points' end_clearances()
+    // or null), handed to sink a block of targets at a time (each (j, i)
+    // once, every i < j, in no stated order). The same bits as fan() column
+    // by column, sooner: every origin of the block traces its chords to a
+    // block of targets before the next block, so the part of the hierarchy
+    // they cross stays in cache. Thread-safe (one sink call at a time per
+    // calling thread).
+    void columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
+                 const ColumnSink& sink) const;
     // For each point, a lower bound of half its distance to the nearest
     // triangle that does not have it as a vertex (half the distance less a
     // lattice step; 0 for a point on a face; in the tracer's own units):

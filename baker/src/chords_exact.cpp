@@ -143,6 +143,8 @@ struct WideNode {
 };
 
 constexpr uint32_t leaf_size = 4;
+// Where a WideNode's empty slots put their box (WideNode::children).
+constexpr float empty_slot_at = 3e37f;
 // Boxes grow by this many lattice steps on every side. Traversal runs in
 // float, whose rounding of a slab distance is below 2^-22 of the lattice's
 // size (256 steps); a generous margin keeps it conservative.
@@ -666,6 +668,13 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
             f.plane_error[lane] = float(error);
             f.plane_near[lane] = float(error + 1.01 * surface_steps * tri.n_length);
         }
+        // Lanes without a triangle: never near (|dp| >= 0 > -1), and out
+        // of reach (|dp| + infinity), so begin_visit() and filter_leaf()
+        // need no count.
+        for (uint32_t lane = node.count; lane < leaf_size; ++lane) {
+            filters[node.leaf].plane_error[lane] = -INFINITY;
+            filters[node.leaf].plane_near[lane] = -1.0f;
+        }
     }
     if (use_regions) build_regions(grid.voxel_size * lattice.scale);
 }
@@ -979,6 +988,15 @@ uint32_t ChordTracer::Impl::collapse(uint32_t binary) {
             wide[self].count[k] = x.count | (x.leaf << 3);
         }
     }
+    // The empty slots: a point box far outside the lattice (|coordinates|
+    // <= 2^30), which no chord's box test meets (its slab distances
+    // overflow or exceed any t range), so the packet test can take all
+    // four slots without a branch on the count.
+    for (uint32_t k = n; k < 4; ++k) {
+        for (size_t a = 0; a < 3; ++a) wide[self].lo[a][k] = wide[self].hi[a][k] = empty_slot_at;
+        wide[self].child[k] = 0;
+        wide[self].count[k] = 0;
+    }
     wide[self].children = n;
     return self;
 }
@@ -1118,7 +1136,7 @@ struct LeafVisit {
 // the end (t > 1). Returns the lanes of the first `count` whose plane may
 // pass near o (|dp| <= plane_near), to be decided in double; lanes past
 // `count` hold no triangle and get reach = +inf.
-inline uint32_t begin_visit(const LeafFilter& f, const float o[3], uint32_t count, LeafVisit& visit) {
+inline uint32_t begin_visit(const LeafFilter& f, const float o[3], LeafVisit& visit) {
     uint32_t near = 0;
     for (uint32_t k = 0; k < leaf_size; ++k) {
         for (size_t a = 0; a < 3; ++a) {
@@ -1131,8 +1149,7 @@ inline uint32_t begin_visit(const LeafFilter& f, const float o[3], uint32_t coun
         visit.reach[k] = (std::fabs(dp) - f.plane_error[k]) * 0.9997f;
         near |= uint32_t(std::fabs(dp) <= f.plane_near[k]) << k;
     }
-    for (uint32_t k = count; k < leaf_size; ++k) visit.reach[k] = INFINITY;  // no triangle
-    return near & ((1u << count) - 1);
+    return near;
 }
 
 inline LaneMasks filter_leaf(const LeafFilter& f, const LeafVisit& visit, const float d[3], const float w[3],

@@ -44,7 +44,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     const bool one_group = count <= LW;
     // Depth-first: at most three pending siblings per level, for the
     // packet's stack and a single ray's alike.
-    const size_t stack_size = 3 * max_depth + 8;
+    const size_t stack_size = 3 * max_depth + 12;  // and room for the unconditional writes
     if (s.stack.size() < stack_size) s.stack.resize(stack_size);
     StackEntry* stack = s.stack.data();
     size_t top = 0;
@@ -80,13 +80,12 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
     // The leaf's triangles [first, first + count) against the rays of mask
     // (count_and_number: WideNode::count's, the count and the leaf's number).
     auto leaf = [&](uint32_t first, uint32_t count_and_number, uint32_t mask) {
-        const uint32_t count_in_leaf = count_and_number & 7;
         const LeafFilter& f = filters[count_and_number >> 3];
         LeafVisit visit;
         // Lanes near the origin's plane in float are decided in double, on
         // the triangle; those with the origin as a vertex were decided for
         // every ray before the traversal (ring_crossings()) and are skipped.
-        const uint32_t near = begin_visit(f, o, count_in_leaf, visit);
+        const uint32_t near = begin_visit(f, o, visit);
         for (uint32_t kk = near; kk != 0; kk &= kk - 1) {
             const uint32_t k = uint32_t(__builtin_ctz(kk));
             const ExactTriangle& tri = triangles[first + k];
@@ -151,7 +150,8 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
                                         ((x.V[1][0] ^ d[0]) | (x.V[1][1] ^ d[1]) | (x.V[1][2] ^ d[2])) == 0 ||
                                         ((x.V[2][0] ^ d[0]) | (x.V[2][1] ^ d[1]) | (x.V[2][2] ^ d[2])) == 0;
                 if (end_vertex) continue;
-                int side0 = (lanes.pos >> k) & 1 ? 1 : (lanes.neg >> k) & 1 ? -1 : 0;
+                // pos and neg are never both set.
+                int side0 = int((lanes.pos >> k) & 1) - int((lanes.neg >> k) & 1);
                 if (side0 == 0) {
                     if (!x.have_X) {
                         for (size_t e = 0; e < 3; ++e) {
@@ -226,20 +226,22 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         // fans sweep the whole hierarchy, larger than the L2 cache on the
         // bottle (1.04x on its fans, measured alone; the torus and the
         // cube-cavity, whose triangles are fewer, gain next to nothing).
+        // All four slots (empty ones meet no chord), and the pushes without
+        // a branch: the entry is written, the top moved past it when the
+        // child is an inner node some chord reaches.
         uint32_t leaf_mask[4];
-        uint32_t leaf_children = 0;
-        for (uint32_t c = 0; c < node.children; ++c) {
+        uint32_t leaf_children = 0, hit = 0;
+        for (uint32_t c = 0; c < 4; ++c) {
             const uint32_t mask = box_mask(node.lo[0][c], node.lo[1][c], node.lo[2][c], node.hi[0][c], node.hi[1][c],
                                            node.hi[2][c], entry.mask);
-            if (mask == 0) continue;
-            prefetch_child(node, c);
-            if (node.count[c] == 0) {
-                stack[top++] = StackEntry{node.child[c], mask};
-            } else {
-                leaf_mask[c] = mask;
-                leaf_children |= 1u << c;
-            }
+            const uint32_t reached = mask != 0, inner = node.count[c] == 0;
+            stack[top] = StackEntry{node.child[c], mask};
+            top += reached & inner;
+            leaf_mask[c] = mask;
+            leaf_children |= (reached & (inner ^ 1)) << c;
+            hit |= reached << c;
         }
+        for (uint32_t left = hit; left != 0; left &= left - 1) prefetch_child(node, uint32_t(__builtin_ctz(left)));
         for (uint32_t left = leaf_children; left != 0; left &= left - 1) {
             const uint32_t c = uint32_t(__builtin_ctz(left));
             leaf(node.child[c], node.count[c], leaf_mask[c]);

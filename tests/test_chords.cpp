@@ -184,6 +184,15 @@ void add_tiled_box(Primitive& p, int lo, int hi, bool inward) {
         }
 }
 
+// The box in box of several tests: a 10^3 box with a 4^3 box cavity, both
+// tiled in unit squares (voxel-aligned at 12).
+Primitive tiled_box_in_box() {
+    Primitive p;
+    add_tiled_box(p, 0, 10, false);
+    add_tiled_box(p, 3, 7, true);
+    return p;
+}
+
 // The boundary of a union of unit cubes (cells [x, x+1] x [y, y+1] x [z, z+1]
 // of `filled`), each unit square between a filled and an empty cell as two
 // outward triangles: closed, oriented, its flat sides tiled in squares.
@@ -252,9 +261,7 @@ double unit_cubes_length(const Vec3& p, const Vec3& q, const std::vector<std::ar
 }
 
 TEST_CASE("exact chords: box in box with centre endpoints, through edges and vertices, equal the exact value", "[chords][extremes]") {
-    Primitive p;
-    add_tiled_box(p, 0, 10, false);
-    add_tiled_box(p, 3, 7, true);
+    const Primitive p = tiled_box_in_box();
     const CellsResult r = cells_of(scene_of_media({p}), 12);
     REQUIRE(r.voxels.grid.voxel_size == 1.0);
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
@@ -313,9 +320,7 @@ TEST_CASE("chords lying in a flat face take their whole length without a travers
     // chords between its cells' surface points, with the faces and traced,
     // differ by rounding at most, and a fan equals its chords one by one.
     {
-        Primitive p;
-        add_tiled_box(p, 0, 10, false);
-        add_tiled_box(p, 3, 7, true);
+        const Primitive p = tiled_box_in_box();
         const CellsResult r = cells_of(scene_of_media({p}), 12);
         const ChordTracer faces(r.solid_ptrs, r.cells.grid);
         ::setenv("LUCENT_NO_FACE_REGIONS", "1", 1);
@@ -523,9 +528,7 @@ TEST_CASE("exact chords agree with the CGAL reference engine, degenerate chords 
         Scene scene;
         uint32_t n;
     };
-    Primitive box;
-    add_tiled_box(box, 0, 10, false);
-    add_tiled_box(box, 3, 7, true);
+    const Primitive box = tiled_box_in_box();
     std::vector<Case> cases;
     cases.push_back({"box-in-box", scene_of_media({box}), 12});
     cases.push_back({"cube-cavity", make_sample("cube-cavity"), 25});
@@ -661,9 +664,7 @@ TEST_CASE("columns traced a block of targets at a time give the bits of fans tra
     // traces a block of origins a target block at a time; blocks start and
     // end anywhere (odd sizes, past the target block of 256), and a box in
     // box has chords answered in flat faces.
-    Primitive boxes;
-    add_tiled_box(boxes, 0, 10, false);
-    add_tiled_box(boxes, 3, 7, true);
+    const Primitive boxes = tiled_box_in_box();
     struct Case {
         const char* name;
         Scene scene;
@@ -787,9 +788,7 @@ TEST_CASE("fans given their targets' end clearances give the same bits on every 
     // the origin's; a fan must not change. The box in box has faces tiled
     // in unit squares: chords in a face's plane, ends on vertices shared by
     // coplanar triangles.
-    Primitive boxes;
-    add_tiled_box(boxes, 0, 10, false);
-    add_tiled_box(boxes, 3, 7, true);
+    const Primitive boxes = tiled_box_in_box();
     struct Case {
         const char* name;
         Scene scene;

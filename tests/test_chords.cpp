@@ -704,6 +704,9 @@ TEST_CASE("columns traced a block of targets at a time give the bits of fans tra
                 // the columns'.
                 const uint32_t cuts[] = {0, 1, 8, 308, m};
                 for (size_t b : {3, 0, 2, 1}) tracer.columns(points.data(), clear, cuts[b], cuts[b + 1], merged, sink);
+                // Empty and reversed ranges hand over nothing.
+                tracer.columns(points.data(), clear, 5, 5, merged, sink);
+                tracer.columns(points.data(), clear, 9, 2, merged, sink);
                 size_t differ = 0, not_once = 0;
                 std::vector<double> fan(size_t(m) * outputs);
                 for (uint32_t j = 0; j < m; ++j) {

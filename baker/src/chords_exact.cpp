@@ -1603,6 +1603,7 @@ size_t ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, b
 
 void ChordTracer::columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
                           const ColumnSink& sink) const {
+    if (j0 >= j1) return;
     impl_->columns(points, clearances, j0, j1, merged, sink, thread_scratch());
 }
 

@@ -33,11 +33,13 @@ inline ChordTable new_table(uint32_t m, size_t channels, uint64_t max_bytes) {
 }
 
 // Calls columns(j0, j1) for consecutive blocks [j0, j1) of `block` columns
-// (the last one shorter) covering every column j < m, in parallel. Column j
+// (at least 1; the last one shorter) covering every column j < m, in
+// parallel. Column j
 // holds the chords (i, j), i < j, so blocks are handed out one at a time
 // (grain 1) for balance; job.on_progress hears the fraction of entries done.
 template <class Columns>
 void for_each_column_block(uint32_t m, uint32_t block, const ChordsJob& job, Columns&& columns) {
+    block = std::max<uint32_t>(block, 1);
     const uint64_t entries = packed_count(m);
     const uint32_t blocks = m / block + (m % block != 0);
     // About one report every 64 columns.

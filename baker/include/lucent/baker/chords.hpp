@@ -131,10 +131,11 @@ public:
     // Receives columns()' results: the chords (i0 + k, j), k < count, their
     // thickness to values[k * outputs + m] (as fan()'s out).
     using ColumnSink = std::function<void(uint32_t j, uint32_t i0, uint32_t count, const double* values)>;
-    // Columns [j0, j1) of a table: for each j, the fan from points[j] to
-    // points[0, j) (as fan(), with clearances the points' end_clearances()
-    // or null), handed to sink a block of targets at a time (each (j, i)
-    // once, every i < j, in no stated order). The same bits as fan() column
+    // Columns [j0, j1) of a table (none when j0 >= j1; points holds at
+    // least j1): for each j, the fan from points[j] to points[0, j) (as
+    // fan(), with clearances the points' end_clearances() or null), handed
+    // to sink a block of targets at a time (each (j, i) once, every i < j,
+    // in no stated order). The same bits as fan() column
     // by column, sooner: every origin of the block traces its chords to a
     // block of targets before the next block, so the part of the hierarchy
     // they cross stays in cache. Thread-safe (one sink call at a time per

@@ -205,7 +205,7 @@ TEST_CASE("light_pairs is what reduce_to_lights keeps, and a table reduced befor
     const LutContent full = make_lut(cells.cells, cj.endpoints, table, 8, names);
     FixedLights lights;
     lights.directions = {{0.0, 0.3, -1.0}};
-    const LightPairs pairs = light_pairs(cells, lights, full);
+    const LightPairs pairs = light_pairs(cells, lights, full.endpoints);
     LutContent reduced = full;
     const LightReduction red = reduce_to_lights(cells, lights, reduced);
     CHECK(red.pairs_kept == pairs.stats.pairs_kept);

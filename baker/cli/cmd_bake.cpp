@@ -21,7 +21,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
-#include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <utility>
@@ -404,15 +404,12 @@ int run_bake(const Args& args) {
         // predicted from what the file holds. (Reduced after quantizing,
         // the kept codes would have been chosen to match codes that are
         // then zeroed.) The scale stays the whole table's, as without.
-        std::unique_ptr<LightPairs> reduced_first;
+        std::optional<LightPairs> reduced_first;
         if (!mesh_lights.directions.empty() && code_tolerance > 0.5) {
             timer.stage("reduce");
-            LutContent cells_only;
-            cells_only.endpoints = chords_job.endpoints;
-            cells_only.grid = r.cells.grid;
-            cells_only.cells = lut_cells(r.cells, chords_job.endpoints);
-            reduced_first = std::make_unique<LightPairs>(light_pairs(r, mesh_lights, cells_only));
+            reduced_first = light_pairs(r, mesh_lights, chords_job.endpoints);
         }
+        const LightPairs* kept_pairs = reduced_first ? &*reduced_first : nullptr;
         timer.stage("lut");
         LutContent lut = make_lut(r.cells, chords_job.endpoints, std::move(table), bits, names, code_tolerance,
                                   reduced_first ? &reduced_first->kept : nullptr);
@@ -432,7 +429,7 @@ int run_bake(const Args& args) {
                     throw Error(Status::runtime, "the near-lossless table does not decode");
                 accuracy = accuracy_sample(r, chords_job.endpoints, chords_job.merge_media, lut,
                                            [&](size_t c, uint32_t i, uint32_t j) { return decoded.code(i, j, uint32_t(c)); },
-                                           double(near) + 0.5, reduced_first.get());
+                                           double(near) + 0.5, kept_pairs);
             } else {
                 accuracy = accuracy_sample(
                     r, chords_job.endpoints, chords_job.merge_media, lut,
@@ -440,7 +437,7 @@ int run_bake(const Args& args) {
                         const uint64_t k = packed_index(i, j);
                         return lut.bits == 8 ? uint32_t(lut.channels[c].codes8[k]) : uint32_t(lut.channels[c].codes16[k]);
                     },
-                    code_tolerance, reduced_first.get());
+                    code_tolerance, kept_pairs);
             }
         }
         nlohmann::ordered_json reduction;

@@ -565,7 +565,8 @@ struct ChordTracer::Impl {
                float origin_clearance, FanScratch& s) const;
     size_t trace_fan(const Vec3& origin, const int64_t P[3], const Vec3* targets, size_t count, bool merged,
                      double* out, const float* clearances, float origin_clearance, FanScratch& s) const;
-    // Targets a block in columns(): 64 to 1024 measured alike on the bottle.
+    // Targets a block in columns(): 64 to 1024 each gave 11-17% over fan by
+    // fan on the bottle at 56, 256 and 1024 15-18% at 96 (docs/chords.md).
     static constexpr uint32_t column_target_block = 256;
     void columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
                  const ColumnSink& sink, FanScratch& s) const;
@@ -1133,9 +1134,9 @@ struct LeafVisit {
 // distance to it times |n| (-num). Off the plane (|num| > 4 |n|), reach is
 // a lower bound of |num| less 3e-4 of it: a chord whose bound of
 // sign(num) n . d falls below it meets the plane before the start or past
-// the end (t > 1). Returns the lanes of the first `count` whose plane may
-// pass near o (|dp| <= plane_near), to be decided in double; lanes past
-// `count` hold no triangle and get reach = +inf.
+// the end (t > 1). Returns the lanes whose plane may pass near o (|dp| <=
+// plane_near), to be decided in double; lanes without a triangle are never
+// near and get reach = +inf (their filter block's plane_error is -inf).
 inline uint32_t begin_visit(const LeafFilter& f, const float o[3], LeafVisit& visit) {
     uint32_t near = 0;
     for (uint32_t k = 0; k < leaf_size; ++k) {
@@ -1428,7 +1429,8 @@ size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t co
 }
 
 // The chords from origin (P, snapped, with s.origin prepared for it) to
-// targets[0, count) into out, zeroed.
+// targets[0, count) into out, which the caller has zeroed (chords of no
+// length are left as they are).
 size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], const Vec3* targets, size_t count,
                                     bool merged, double* out, const float* clearances, float origin_clearance,
                                     FanScratch& s) const {
@@ -1466,9 +1468,11 @@ size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], cons
 // hierarchy, larger than L2 on the bottle; the chords from a block of
 // nearby origins (cells are in Hilbert order) to a block of nearby targets
 // cross one part of it, which then stays in cache for the block's other
-// origins: 13-17% faster than fan by fan on the bottle at 56 (one thread,
-// blocks of 8 to 256 origins and 64 to 1024 targets). The origins'
-// FanOrigin are prepared once and swapped in turn into the scratch.
+// origins: 11-17% faster than fan by fan on the bottle at 56 (one thread,
+// blocks of 8 to 256 origins and 64 to 1024 targets, each origin prepared
+// again for every target block). The origins' FanOrigin are prepared once
+// instead (preparing them per block of 256 targets cost 3-4% of the
+// blocked time, per block of 64 9%) and swapped in turn into the scratch.
 void ChordTracer::Impl::columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
                                 const ColumnSink& sink, FanScratch& s) const {
     const size_t outputs = merged ? 1 : media;
@@ -1716,9 +1720,10 @@ std::vector<float> ChordTracer::end_clearances(const Vec3* points, size_t count)
     return out;
 }
 
-// Columns a block in exact_chords (ChordTracer::columns()): 8 to 256
-// measured alike on the bottle; 32 gives the bottle at 56 300 blocks to
-// balance over the threads.
+// Columns a block in exact_chords (ChordTracer::columns()): 8 to 256 each
+// gave 11-17% over fan by fan on the bottle at 56 (docs/chords.md); 32
+// gives its default bake (9600 cells) 300 blocks to balance over the
+// threads.
 constexpr uint32_t column_block = 32;
 
 ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& cells, const ChordsJob& job,

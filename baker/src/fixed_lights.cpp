@@ -69,10 +69,9 @@ std::vector<Vec3> fixed_light_samples(const FixedLights& lights, const Grid& gri
     return out;
 }
 
-LightPairs light_pairs(const CellsResult& r, const FixedLights& lights, const LutContent& content) {
+LightPairs light_pairs(const CellsResult& r, const FixedLights& lights, Endpoints endpoints) {
     const std::vector<Vec3> samples = fixed_light_samples(lights, r.cells.grid);
     const uint32_t m = uint32_t(r.cells.cells.size());
-    if (content.cells.size() != m) throw Error(Status::usage, "fixed lights: the table was not baked from these cells");
     LightPairs result;
     LightReduction& out = result.stats;
     out.directions = samples.size();
@@ -83,9 +82,9 @@ LightPairs light_pairs(const CellsResult& r, const FixedLights& lights, const Lu
     // one byte per pair, less than the float table's four).
     LutContent lookup_content;
     lookup_content.bits = 8;
-    lookup_content.endpoints = content.endpoints;
-    lookup_content.grid = content.grid;
-    lookup_content.cells = content.cells;
+    lookup_content.endpoints = endpoints;
+    lookup_content.grid = r.cells.grid;
+    lookup_content.cells = lut_cells(r.cells, endpoints);
     lookup_content.channels.resize(1);
     lookup_content.channels[0].codes8.assign(size_t(packed_count(m)), 0);
     const std::vector<uint8_t> lookup_bytes = encode_lut(lookup_content, LutCodec::prans);
@@ -163,7 +162,9 @@ LutLights recorded_lights(const FixedLights& lights) {
 }
 
 LightReduction reduce_to_lights(const CellsResult& r, const FixedLights& lights, LutContent& content) {
-    const LightPairs pairs = light_pairs(r, lights, content);
+    if (content.cells.size() != r.cells.cells.size())
+        throw Error(Status::usage, "fixed lights: the table was not baked from these cells");
+    const LightPairs pairs = light_pairs(r, lights, content.endpoints);
     for (LutChannel& ch : content.channels) drop_pairs(ch, content.bits, pairs.kept);
     content.lights = recorded_lights(lights);
     return pairs.stats;

@@ -50,15 +50,15 @@ struct LightReduction {
 // a cone outside 0..90 degrees.
 std::vector<Vec3> fixed_light_samples(const FixedLights& lights, const Grid& grid);
 
-// The pairs the sampled directions use, for a table of `content`'s cells
-// (its cells, grid and endpoints are read; its channels may be empty):
-// packed index k is kept when bit k % 64 of kept[k / 64] is set.
+// The pairs the sampled directions use, for a table of `cells`' cells with
+// these endpoints (as make_lut() records them): packed index k is kept when
+// bit k % 64 of kept[k / 64] is set.
 struct LightPairs {
     LightReduction stats;
     std::vector<uint64_t> kept;
     bool has(uint64_t k) const { return pair_kept(kept, k); }
 };
-LightPairs light_pairs(const CellsResult& cells, const FixedLights& lights, const LutContent& content);
+LightPairs light_pairs(const CellsResult& cells, const FixedLights& lights, Endpoints endpoints);
 
 // The lights as a table records them (unit directions, the cone).
 LutLights recorded_lights(const FixedLights& lights);

@@ -454,6 +454,154 @@ TEST_CASE("chords lying in a flat face take their whole length without a travers
     CHECK(wrong == 0);
 }
 
+// A prism over a regular polygon of `corners` corners of radius r about
+// the z axis, from z = z0 to z1, beside x = cx: its caps fans of
+// triangles about their centres (one flat face each, of `corners`
+// corners), its sides quads of two triangles.
+Primitive polygon_prism(int corners, double r, double cx, double z0, double z1) {
+    Primitive p;
+    const auto at = [&](int i, double z) {
+        const double a = 2.0 * M_PI * double(i % corners) / double(corners);
+        return Vec3{cx + r * std::cos(a), r * std::sin(a), z};
+    };
+    const uint32_t bottom = 0, top = 1;
+    p.positions.push_back({cx, 0.0, z0});
+    p.positions.push_back({cx, 0.0, z1});
+    for (int i = 0; i < corners; ++i) {
+        p.positions.push_back(at(i, z0));
+        p.positions.push_back(at(i, z1));
+    }
+    const auto low = [&](int i) { return uint32_t(2 + 2 * (i % corners)); };
+    const auto high = [&](int i) { return uint32_t(3 + 2 * (i % corners)); };
+    for (int i = 0; i < corners; ++i) {
+        for (uint32_t v : {top, high(i), high(i + 1)}) p.indices.push_back(v);     // faces +z
+        for (uint32_t v : {bottom, low(i + 1), low(i)}) p.indices.push_back(v);    // faces -z
+        for (uint32_t v : {low(i), low(i + 1), high(i + 1)}) p.indices.push_back(v);  // outward
+        for (uint32_t v : {low(i), high(i + 1), high(i)}) p.indices.push_back(v);
+    }
+    return p;
+}
+
+TEST_CASE("flat faces of many corners answer their chords as the traversal does alone and beside another medium", "[chords][extremes]") {
+    // A 200-gon prism: its caps are flat faces (the test of a point against
+    // one bisects its corners). Endpoints: the top cap's corners (exactly
+    // on its boundary), points well inside it, and points in its plane just
+    // outside its sides (not over the face). Every chord between two of the
+    // first two kinds lies in the cap all the way.
+    const int corners = 200;
+    const double r = 5.0, z1 = 4.0;
+    std::vector<Vec3> points;
+    size_t over = 0;
+    for (int i = 0; i < corners; i += 3) {
+        const double a = 2.0 * M_PI * double(i) / double(corners);
+        points.push_back({r * std::cos(a), r * std::sin(a), z1});
+        ++over;
+    }
+    for (double f : {0.1, 0.3, 0.6, 0.9})
+        for (int k = 0; k < 7; ++k) {
+            const double a = 0.37 + 2.0 * M_PI * k / 7.0;
+            points.push_back({f * r * std::cos(a), f * r * std::sin(a), z1});
+            ++over;
+        }
+    for (int k = 0; k < 40; ++k) {
+        // Beyond the side between two corners, 1e-3 past it in the plane.
+        const double a = 2.0 * M_PI * (double(k * 5) + 0.5) / double(corners);
+        const double apothem = r * std::cos(M_PI / corners);
+        points.push_back({(apothem + 1e-3) * std::cos(a), (apothem + 1e-3) * std::sin(a), z1});
+    }
+    const size_t n = points.size();
+    for (bool second_medium : {false, true}) {
+        std::vector<Primitive> prims{polygon_prism(corners, r, 0.0, 0.0, z1)};
+        // A box beside it, a medium of its own: the chords in the cap then
+        // lie in a face of one medium only, which the faces answer for it
+        // while the traversal answers for the other.
+        if (second_medium) add_box(prims.emplace_back(), {7.0, -2.0, 0.0}, {10.0, 2.0, 5.0}, false);
+        const CellsResult r24 = cells_of(scene_of_media(prims), 24);
+        REQUIRE(r24.solids.size() == prims.size());
+        const ChordTracer faces(r24.solid_ptrs, r24.cells.grid);
+        ::setenv("LUCENT_NO_FACE_REGIONS", "1", 1);
+        const ChordTracer traced(r24.solid_ptrs, r24.cells.grid);
+        ::unsetenv("LUCENT_NO_FACE_REGIONS");
+        // The caps, the sides (4 wide, above the least width of two
+        // voxels), and the box's six.
+        CHECK(faces.flat_faces() == size_t(corners) + 2 + (second_medium ? 6 : 0));
+        CHECK(traced.flat_faces() == 0);
+        const size_t media = prims.size();
+        std::vector<double> a(n * media), b(n * media);
+        size_t answered = 0, differ = 0, full = 0, merged_answered = 0;
+        for (size_t j = 0; j < n; ++j) {
+            merged_answered += faces.fan(points[j], points.data(), n, true, a.data());
+            answered += faces.fan(points[j], points.data(), n, false, a.data());
+            traced.fan(points[j], points.data(), n, false, b.data());
+            for (size_t i = 0; i < n; ++i) {
+                const double len = length(sub(points[i], points[j]));
+                for (size_t m = 0; m < media; ++m) differ += std::fabs(a[i * media + m] - b[i * media + m]) > 1e-12 * len;
+                full += i != j && a[i * media] == len && i < over && j < over;
+            }
+        }
+        // The cells' own points, every 5th fan.
+        std::vector<Vec3> cells;
+        for (const Cell& c : r24.cells.cells) cells.push_back(c.point);
+        const size_t m = cells.size();
+        std::vector<double> ca(m * media), cb(m * media);
+        size_t cell_differ = 0, cell_answered = 0;
+        for (size_t j = 0; j < m; j += 5) {
+            cell_answered += faces.fan(cells[j], cells.data(), m, false, ca.data());
+            traced.fan(cells[j], cells.data(), m, false, cb.data());
+            for (size_t i = 0; i < m * media; ++i)
+                cell_differ += std::fabs(ca[i] - cb[i]) > 1e-12 * length(sub(cells[i / media], cells[j]));
+        }
+        CAPTURE(second_medium, answered, cell_answered);
+        CHECK(differ == 0);
+        CHECK(cell_differ == 0);
+        CHECK(full == over * (over - 1));
+        // Every chord over the cap is answered by the face, and no other
+        // (merged, or with the prism alone); per medium beside the box,
+        // none is without a traversal, for the box's sake.
+        CHECK(merged_answered == over * (over - 1));
+        CHECK(answered == (second_medium ? 0 : over * (over - 1)));
+        CHECK((cell_answered > 1000) == !second_medium);
+    }
+}
+
+TEST_CASE("a chord starting within the tolerance of a face's plane crosses that plane's other triangles", "[chords][extremes]") {
+    // The box in box's top (z = 10, unit squares): chords from a point one
+    // to three lattice steps off it (within the in-plane tolerance of
+    // four) to one well off it on the other side, and back. Such a chord
+    // crosses the plane a unit or so away, in a triangle its start does
+    // not lie over; the part on the box's side of the plane is inside. The
+    // snapping moves each end by half a step at most, which moves where
+    // the chord crosses by at most that much of its height: the bound.
+    const Primitive box = tiled_box_in_box();
+    const CellsResult r = cells_of(scene_of_media({box}), 12);
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    const double step = tracer.surface_tolerance() / 4.0;
+    size_t checked = 0, wrong = 0, crossing = 0;
+    double worst = 0.0;
+    for (const auto& xy : std::vector<std::array<double, 4>>{{2.3, 4.6, 3.1, 2.2}, {8.7, 1.4, -3.3, 4.1}, {5.05, 5.05, 0.9, -0.7}})
+        for (double near : {-3.0, -2.0, -1.0, 1.0, 2.0, 3.0})
+            for (double far : {6.0, 9.0, 40.0, 1000.0})
+                for (bool reverse : {false, true}) {
+                    // near and far on opposite sides of the plane.
+                    const double far_off = near > 0 ? -far : far;
+                    Vec3 p{xy[0], xy[1], 10.0 + near * step};
+                    Vec3 q{xy[0] + xy[2], xy[1] + xy[3], 10.0 + far_off * step};
+                    if (reverse) std::swap(p, q);
+                    const double want = box_length(p, q, {0, 0, 0}, {10, 10, 10}, false);
+                    const double len = length(sub(q, p));
+                    double got = 0.0;
+                    tracer.thickness(p, q, false, &got);
+                    const double bound = len / (std::fabs(near) + far) + 1e-12 * len;
+                    worst = std::max(worst, std::fabs(got - want) / bound);
+                    wrong += !(std::fabs(got - want) <= bound);
+                    crossing += want > 0.0 && want < len;
+                    ++checked;
+                }
+    CAPTURE(checked, worst);
+    CHECK(crossing == checked);
+    CHECK(wrong == 0);
+}
+
 TEST_CASE("exact chords: cube-cavity equals the cube's length minus the cavity's, within the tessellation", "[chords]") {
     const CellsResult r = cells_of(make_sample("cube-cavity"), 25);
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);

@@ -263,6 +263,12 @@ struct Ray {
     // chord of a fan entered, are left out as the origin's are.
     float t_end = 1.0f + box_t_margin;
     double length = 0.0;  // |d|
+    // The media (of the first 64) whose flat face holds the chord all the
+    // way (Impl::media_in_faces()), where it lies in such a face of some
+    // media but not all: inside along all of its length in those, so their
+    // pieces in faces are not collected and sweep() gives them the chord's
+    // length; the traversal is for the others.
+    uint64_t full_media = 0;
 
     // Ready for a traversal along d, with nothing found yet.
     void aim(int64_t x, int64_t y, int64_t z, float end_clearance, float start_clearance) {
@@ -275,6 +281,7 @@ struct Ray {
         }
         crossings.clear();
         on_face.clear();
+        full_media = 0;
         length = std::sqrt(df[0] * df[0] + df[1] * df[1] + df[2] * df[2]);
         end_scale = length > 0.0 ? float(1.0 - std::min(0.5, double(end_clearance) / length)) : 1.0f;
         t_end = end_clearance >= 1.0f && length > 0.0 ? end_scale : 1.0f + box_t_margin;
@@ -314,6 +321,7 @@ inline double plane_dq(const double nf[3], double dp, const int64_t d[3]) {
 // lies in its plane: clipped against the three edges in the projection that
 // drops the normal's largest axis. Appended to ray.on_face when not empty.
 void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_t d[3], Ray& s) {
+    if (tri.medium < 64 && ((s.full_media >> tri.medium) & 1) != 0) return;  // the whole chord already
     const size_t k = dropped_axis(tri.n);
     const size_t u = (k + 1) % 3, w = (k + 2) % 3;
     const int64_t sign = tri.n[k] > 0 ? 1 : -1;
@@ -342,6 +350,23 @@ void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_
         }
     }
     if (t1 > t0) add_interval(s.on_face, t0, t1, tri.medium);
+}
+
+// Whether the lattice point q, which lies in the triangle's plane exactly,
+// lies in the closed triangle: in the projection add_face_overlap() uses,
+// on the triangle's side of (or on) each edge, exactly in 64 bits (the
+// factors are lattice differences, below 2^31).
+bool in_plane_point_on(const ExactTriangle& tri, const int64_t q[3]) {
+    const size_t k = dropped_axis(tri.n);
+    const size_t u = (k + 1) % 3, w = (k + 2) % 3;
+    const int64_t sign = tri.n[k] > 0 ? 1 : -1;
+    for (size_t e = 0; e < 3; ++e) {
+        const int32_t* a = tri.v[e];
+        const int32_t* b = tri.v[(e + 1) % 3];
+        const int64_t eu = int64_t(b[u]) - a[u], ew = int64_t(b[w]) - a[w];
+        if (sign * (eu * (q[w] - a[w]) - ew * (q[u] - a[u])) < 0) return false;
+    }
+    return true;
 }
 
 // The chord's piece in the triangle when it lies in the plane within the
@@ -539,7 +564,6 @@ struct ChordTracer::Impl {
     std::vector<uint32_t> triangle_region;  // triangles[k]'s region, or no_region
     static constexpr uint32_t no_region = ~0u;
     static constexpr double min_region_voxels = 2.0;  // build_regions()
-    static constexpr size_t max_region_corners = 32;
     bool use_regions = true;  // LUCENT_NO_FACE_REGIONS unset: regions built and used
     uint32_t max_depth = 0;  // the traversal stack needs at most 3 max_depth + 1 entries
 
@@ -557,7 +581,7 @@ struct ChordTracer::Impl {
     void build_regions(double voxel_steps);
     bool over_region(const FaceRegion& region, const int64_t Q[3]) const;
     void origin_ring(const int64_t P[3], FanScratch& s) const;
-    bool full_in_face(const FanScratch& s, const int64_t P[3], const int64_t d[3], bool merged) const;
+    uint64_t media_in_faces(const FanScratch& s, const int64_t P[3], const int64_t d[3], bool merged) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
     void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
     void prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s) const;
@@ -929,9 +953,6 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
                 hi_w = std::max(hi_w, c.w);
             }
             if (double(std::max(hi_u - lo_u, hi_w - lo_w)) < min_width) continue;
-            // A point is tested against every side (over_region()): a
-            // finely faceted disc is left to the traversal.
-            if (loop.size() > max_region_corners) continue;
             if (regions.size() >= no_region - 1 || region_corners.size() + loop.size() >= (uint64_t(1) << 32)) return;
             FaceRegion region;
             region.plane = keys[group_begin + order[begin]].k;
@@ -947,13 +968,27 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
     }
 }
 
-// Whether the lattice point Q projects over the region's polygon (closed).
+// Whether the lattice point Q projects over the region's polygon (closed),
+// in O(log corners): the polygon is convex, its corners counter-clockwise
+// with no three in a line (build_regions()), so the rays from corner 0
+// to the others turn left in order, less than half a turn in all. Q is
+// over it when it lies in the closed wedge of corner 0's two sides, and
+// then in the fan triangle (c0, c[i], c[i + 1]) whose wedge holds it,
+// found by bisection: on the left of (or on) c[i] -> c[i + 1]. Exactly the
+// closed test against every side (each step is one of those signs or a
+// diagonal's, in the same exact integers), which a test compares.
 bool ChordTracer::Impl::over_region(const FaceRegion& region, const int64_t Q[3]) const {
     const Corner q{Q[region.u], Q[region.w]};
     const Corner* c = region_corners.data() + region.first;
-    for (uint32_t i = 0; i < region.count; ++i)
-        if (orient2d(c[i], c[i + 1 == region.count ? 0 : i + 1], q) < 0) return false;
-    return true;
+    const uint32_t n = region.count;
+    if (orient2d(c[0], c[1], q) < 0 || orient2d(c[n - 1], c[0], q) < 0) return false;
+    uint32_t lo = 1, hi = n - 1;  // orient2d(c0, c[lo], q) >= 0; orient2d(c0, c[hi], q) <= 0
+    while (hi - lo > 1) {
+        const uint32_t mid = lo + (hi - lo) / 2;
+        if (orient2d(c[0], c[mid], q) >= 0) lo = mid;
+        else hi = mid;
+    }
+    return orient2d(c[lo], c[hi], q) >= 0;
 }
 
 // The wide node of binary inner node `binary`: its children, and while there
@@ -1395,21 +1430,24 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, float s
     for (const LineCrossing& c : ray.crossings) s.origin.start_winding[c.medium] -= c.delta;
 }
 
-// Whether the chord from the fan's origin along d lies in a flat face of
-// each output's medium (any medium's when merged), all the way: its end in
-// the face's plane, within the tolerance and as add_if_in_plane() decides
-// it, and over the face. Then it is inside along all of its length.
-bool ChordTracer::Impl::full_in_face(const FanScratch& s, const int64_t P[3], const int64_t d[3], bool merged) const {
-    uint64_t media_in = 0;  // the first 64 media, one bit each
+// The outputs (bit m: medium m, of the first 64; bit 0 for any medium
+// when merged) in whose flat face the chord from the fan's origin along d
+// lies all the way: its end in the face's plane, within the tolerance and
+// as add_if_in_plane() decides it, and over the face. In those it is inside
+// along all of its length.
+uint64_t ChordTracer::Impl::media_in_faces(const FanScratch& s, const int64_t P[3], const int64_t d[3],
+                                           bool merged) const {
+    uint64_t media_in = 0;
     for (const OriginFace& face : s.origin.faces) {
-        if (!(std::fabs(plane_dq(face.nf, face.dp, d)) <= face.tolerance)) continue;
         const FaceRegion& region = regions[face.region];
+        if (!merged && (region.medium >= 64 || ((media_in >> region.medium) & 1) != 0)) continue;
+        if (!(std::fabs(plane_dq(face.nf, face.dp, d)) <= face.tolerance)) continue;
         const int64_t Q[3] = {P[0] + d[0], P[1] + d[1], P[2] + d[2]};
         if (!over_region(region, Q)) continue;
-        if (merged) return true;
-        if (region.medium < 64) media_in |= uint64_t(1) << region.medium;
+        if (merged) return 1;
+        media_in |= uint64_t(1) << region.medium;
     }
-    return media <= 64 && media_in == (media == 64 ? ~uint64_t(0) : (uint64_t(1) << media) - 1);
+    return media_in;
 }
 
 void ChordTracer::Impl::prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s) const {
@@ -1435,6 +1473,7 @@ size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], cons
                                     bool merged, double* out, const float* clearances, float origin_clearance,
                                     FanScratch& s) const {
     const size_t outputs = merged ? 1 : media;
+    const uint64_t all_outputs = outputs >= 64 ? ~uint64_t(0) : (uint64_t(1) << outputs) - 1;
     size_t in_faces = 0;
     // Packets of the chords that need a traversal: not those of no length,
     // nor those that lie in a flat face all the way (their whole length).
@@ -1445,11 +1484,15 @@ size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], cons
             Ray& ray = s.rays[n];
             ray.aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[next] : 0.0f, origin_clearance);
             if (ray.d[0] == 0 && ray.d[1] == 0 && ray.d[2] == 0) continue;
-            if (!s.origin.faces.empty() && full_in_face(s, P, ray.d, merged)) {
-                // What sweep() gives a chord inside from t = 0 to 1.
-                std::fill_n(out + next * outputs, outputs, length(sub(targets[next], origin)));
-                ++in_faces;
-                continue;
+            if (!s.origin.faces.empty()) {
+                const uint64_t in = media_in_faces(s, P, ray.d, merged);
+                if (in == all_outputs && outputs <= 64) {
+                    // What sweep() gives a chord inside from t = 0 to 1.
+                    std::fill_n(out + next * outputs, outputs, length(sub(targets[next], origin)));
+                    ++in_faces;
+                    continue;
+                }
+                ray.full_media = in;
             }
             s.ray_target[n++] = next;
         }
@@ -1569,6 +1612,7 @@ void ChordTracer::Impl::sweep(Ray& ray, bool merged, double chord_length, double
         }
     }
     for (size_t m = 0; m < outputs; ++m) result[m] = std::min(1.0, result[m]) * chord_length;
+    for (uint64_t left = ray.full_media; left != 0; left &= left - 1) result[__builtin_ctzll(left)] = chord_length;
 }
 
 

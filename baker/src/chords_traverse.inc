@@ -112,7 +112,7 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
         // candidate: the vertices relative to the origin, the plane, and
         // (when some sign is not certain) the edges' cross products.
         struct Exact {
-            bool ready = false, have_X = false;
+            bool ready = false, have_X = false, missed = false;
             int64_t V[3][3], X[3][3];
             CrossingPlane plane;
         } exact[leaf_size];
@@ -131,7 +131,18 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
                         for (size_t a = 0; a < 3; ++a) x.V[v][a] = int64_t(tri.v[v][a]) - P[a];
                     x.plane.init(tri, x.V);
                     x.ready = true;
+                    // P exactly in the plane (init() decides num exactly
+                    // when it is near 0) but off the closed triangle: the
+                    // shifted line meets the plane within an infinitesimal
+                    // of P, or runs beside it, so no chord from P crosses
+                    // the triangle. Decided once a visit, not by after_start()
+                    // and exact_sides() for each chord the filter keeps (on
+                    // the bottle at 56, 2.65 M of the 9.33 M lanes kept in
+                    // every 16th block of columns: its flat bottom's
+                    // triangles around each origin there).
+                    x.missed = x.plane.have_exact && x.plane.num_sign == 0 && !in_plane_point_on(tri, P);
                 }
+                if (x.missed) continue;
                 // Where the line meets the plane first (cheaper than the
                 // sides): a crossing at or past the end (t >= 1) changes no
                 // part of the chord before it.

@@ -313,8 +313,8 @@ inline double plane_dp(const TrianglePlane& plane, const double x[3]) {
 }
 
 // The chord's end's, from its start's dp and d (nf: the plane's n rounded).
-inline double plane_dq(const double nf[3], double dp, const int64_t d[3]) {
-    return dp + nf[0] * double(d[0]) + nf[1] * double(d[1]) + nf[2] * double(d[2]);
+inline double plane_dq(const double nf[3], double dp, const double df[3]) {
+    return dp + nf[0] * df[0] + nf[1] * df[1] + nf[2] * df[2];
 }
 
 // The part of the line p + t d, t in [0, 1], over the triangle, when the line
@@ -373,7 +373,7 @@ bool in_plane_point_on(const ExactTriangle& tri, const int64_t q[3]) {
 // tolerance: dp is the origin's n . P - n . a in double (TrianglePlane),
 // dq the end's.
 void add_if_in_plane(const ExactTriangle& tri, const TrianglePlane& plane, double dp, const int64_t P[3], Ray& ray) {
-    if (std::fabs(plane_dq(plane.nf, dp, ray.d)) <= surface_steps * plane.n_length) add_face_overlap(tri, P, ray.d, ray);
+    if (std::fabs(plane_dq(plane.nf, dp, ray.df)) <= surface_steps * plane.n_length) add_face_overlap(tri, P, ray.d, ray);
 }
 
 
@@ -581,7 +581,7 @@ struct ChordTracer::Impl {
     void build_regions(double voxel_steps);
     bool over_region(const FaceRegion& region, const int64_t Q[3]) const;
     void origin_ring(const int64_t P[3], FanScratch& s) const;
-    uint64_t media_in_faces(const FanScratch& s, const int64_t P[3], const int64_t d[3], bool merged) const;
+    uint64_t media_in_faces(const FanScratch& s, const int64_t P[3], const Ray& ray, bool merged) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
     void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
     void prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s) const;
@@ -1431,17 +1431,17 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, float s
 }
 
 // The outputs (bit m: medium m, of the first 64; bit 0 for any medium
-// when merged) in whose flat face the chord from the fan's origin along d
+// when merged) in whose flat face the ray's chord from the fan's origin
 // lies all the way: its end in the face's plane, within the tolerance and
 // as add_if_in_plane() decides it, and over the face. In those it is inside
 // along all of its length.
-uint64_t ChordTracer::Impl::media_in_faces(const FanScratch& s, const int64_t P[3], const int64_t d[3],
-                                           bool merged) const {
+uint64_t ChordTracer::Impl::media_in_faces(const FanScratch& s, const int64_t P[3], const Ray& ray, bool merged) const {
+    const int64_t* d = ray.d;
     uint64_t media_in = 0;
     for (const OriginFace& face : s.origin.faces) {
         const FaceRegion& region = regions[face.region];
         if (!merged && (region.medium >= 64 || ((media_in >> region.medium) & 1) != 0)) continue;
-        if (!(std::fabs(plane_dq(face.nf, face.dp, d)) <= face.tolerance)) continue;
+        if (!(std::fabs(plane_dq(face.nf, face.dp, ray.df)) <= face.tolerance)) continue;
         const int64_t Q[3] = {P[0] + d[0], P[1] + d[1], P[2] + d[2]};
         if (!over_region(region, Q)) continue;
         if (merged) return 1;
@@ -1485,7 +1485,7 @@ size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], cons
             ray.aim(Q[0] - P[0], Q[1] - P[1], Q[2] - P[2], clearances ? clearances[next] : 0.0f, origin_clearance);
             if (ray.d[0] == 0 && ray.d[1] == 0 && ray.d[2] == 0) continue;
             if (!s.origin.faces.empty()) {
-                const uint64_t in = media_in_faces(s, P, ray.d, merged);
+                const uint64_t in = media_in_faces(s, P, ray, merged);
                 if (in == all_outputs && outputs <= 64) {
                     // What sweep() gives a chord inside from t = 0 to 1.
                     std::fill_n(out + next * outputs, outputs, length(sub(targets[next], origin)));

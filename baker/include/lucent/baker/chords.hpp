@@ -150,15 +150,17 @@ public:
     // The distance within which a chord counts as lying in a face's plane.
     double surface_tolerance() const;
     // The flat faces fan() answers its chords in without a traversal: the
-    // convex polygons, wider than two voxels and of at most 32 corners, of
-    // coplanar triangles of one medium sharing edges (a box's side tiled in
-    // squares). A chord whose endpoints both lie in such a face (over it,
+    // convex polygons, wider than two voxels, of coplanar triangles of one
+    // medium sharing edges (a box's side tiled in squares, a cylinder's
+    // cap). A chord whose endpoints both lie in such a face (over it,
     // and within surface_tolerance() of its plane less a thousandth of a
     // step, so that each of its triangles' own tests agree) lies in it all
-    // the way, inside for its whole length, so its thickness is its
-    // length: what a traversal finds for it, without one, up to the
-    // rounding of the traversal's union of its pieces (1e-15 of the chord).
-    // 0 when LUCENT_NO_FACE_REGIONS is set (for tests and timing).
+    // the way, inside for its whole length, so its thickness in that
+    // medium is its length: what a traversal finds for it, without one, up
+    // to the rounding of the traversal's union of its pieces (1e-15 of the
+    // chord). When the chord lies in faces of some media but not all, the
+    // others are traced. 0 when LUCENT_NO_FACE_REGIONS is set (for tests
+    // and timing).
     size_t flat_faces() const;
 
 private:

@@ -486,13 +486,15 @@ TEST_CASE("flat faces of many corners answer their chords as the traversal does 
     // A 200-gon prism: its caps are flat faces (the test of a point against
     // one bisects its corners). Endpoints: the top cap's corners (exactly
     // on its boundary), points well inside it, and points in its plane just
-    // outside its sides (not over the face). Every chord between two of the
+    // outside each of its sides (not over the face), so every side's test,
+    // the first and last sides' from the bisection's corner 0 among them,
+    // decides some. Every chord between two of the
     // first two kinds lies in the cap all the way.
     const int corners = 200;
     const double r = 5.0, z1 = 4.0;
     std::vector<Vec3> points;
     size_t over = 0;
-    for (int i = 0; i < corners; i += 3) {
+    for (int i = 0; i < corners; ++i) {
         const double a = 2.0 * M_PI * double(i) / double(corners);
         points.push_back({r * std::cos(a), r * std::sin(a), z1});
         ++over;
@@ -503,9 +505,9 @@ TEST_CASE("flat faces of many corners answer their chords as the traversal does 
             points.push_back({f * r * std::cos(a), f * r * std::sin(a), z1});
             ++over;
         }
-    for (int k = 0; k < 40; ++k) {
-        // Beyond the side between two corners, 1e-3 past it in the plane.
-        const double a = 2.0 * M_PI * (double(k * 5) + 0.5) / double(corners);
+    for (int k = 0; k < corners; ++k) {
+        // Beyond each side, 1e-3 past its middle in the plane.
+        const double a = 2.0 * M_PI * (double(k) + 0.5) / double(corners);
         const double apothem = r * std::cos(M_PI / corners);
         points.push_back({(apothem + 1e-3) * std::cos(a), (apothem + 1e-3) * std::sin(a), z1});
     }
@@ -564,26 +566,78 @@ TEST_CASE("flat faces of many corners answer their chords as the traversal does 
     }
 }
 
+TEST_CASE("a chord in a face of one medium gives the other media the bits of the traversal", "[chords][media]") {
+    // A, a 4^3 box, and B, a 2^3 box over A's top corner, both tiled in
+    // unit squares. Chords between points over A's top, in its plane or
+    // up to three lattice steps off it (within the tolerance), lie in A's
+    // face all the way: A's thickness is their length, found without A's
+    // pieces in the face. Those through B's corner of the top cross B,
+    // and those from above the plane to below it (or back) also cross A,
+    // inside B: B's piece is split at A's crossing. B's thickness must be
+    // what tracing every medium gives, to the bit: B's pieces are summed
+    // as a union, as with A's pieces present (the union merges touching
+    // pieces, which plain sums would not).
+    Primitive a, b;
+    add_tiled_box(a, 0, 4, false);
+    add_tiled_box(b, 3, 5, false);
+    const CellsResult r = cells_of(scene_of_media({a, b}), 20);
+    REQUIRE(r.solids.size() == 2);
+    const ChordTracer faces(r.solid_ptrs, r.cells.grid);
+    ::setenv("LUCENT_NO_FACE_REGIONS", "1", 1);
+    const ChordTracer traced(r.solid_ptrs, r.cells.grid);
+    ::unsetenv("LUCENT_NO_FACE_REGIONS");
+    const double step = faces.surface_tolerance() / 4.0;
+    std::vector<Vec3> points;
+    int k = 0;
+    for (double x : {0.3, 1.1, 2.2, 3.3, 3.45, 3.8})
+        for (double y : {0.4, 1.7, 2.9, 3.2, 3.6, 3.9}) points.push_back({x, y, 4.0 + double(k++ % 7 - 3) * step});
+    const size_t n = points.size();
+    std::vector<double> fa(2 * n), fb(2 * n);
+    size_t answered = 0, a_full = 0, a_differ = 0, b_differ = 0, b_nonzero = 0;
+    for (size_t j = 0; j < n; ++j) {
+        answered += faces.fan(points[j], points.data(), n, false, fa.data());
+        traced.fan(points[j], points.data(), n, false, fb.data());
+        for (size_t i = 0; i < n; ++i) {
+            const double len = length(sub(points[i], points[j]));
+            a_full += i != j && fa[2 * i] == len;
+            a_differ += std::fabs(fa[2 * i] - fb[2 * i]) > 1e-12 * len;
+            b_differ += fa[2 * i + 1] != fb[2 * i + 1];
+            b_nonzero += fb[2 * i + 1] > 0.0;
+        }
+    }
+    CAPTURE(answered, a_full, b_nonzero);
+    CHECK(answered == 0);  // none is in a face of both media
+    CHECK(a_full == n * (n - 1));
+    CHECK(b_nonzero > 200);
+    CHECK(a_differ == 0);
+    CHECK(b_differ == 0);
+}
+
 TEST_CASE("a chord starting within the tolerance of a face's plane crosses that plane's other triangles", "[chords][extremes]") {
     // The box in box's top (z = 10, unit squares): chords from a point one
     // to three lattice steps off it (within the in-plane tolerance of
     // four) to one well off it on the other side, and back. Such a chord
     // crosses the plane a unit or so away, in a triangle its start does
-    // not lie over; the part on the box's side of the plane is inside. The
-    // snapping moves each end by half a step at most, which moves where
-    // the chord crosses by at most that much of its height: the bound.
+    // not lie over; the part on the box's side of the plane is inside. And
+    // from a point exactly in it, down into the box at a shallow angle:
+    // inside all the way, under the face's other triangles, which a leaf
+    // visit skips for such an origin once (the origin off them), but not
+    // the one the origin lies on. The snapping moves each end by half a
+    // step at most, which moves where the chord crosses by at most that
+    // much of its height: the bound.
     const Primitive box = tiled_box_in_box();
     const CellsResult r = cells_of(scene_of_media({box}), 12);
     const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
     const double step = tracer.surface_tolerance() / 4.0;
-    size_t checked = 0, wrong = 0, crossing = 0;
+    size_t crossing_checked = 0, wrong = 0, crossing = 0;
     double worst = 0.0;
     for (const auto& xy : std::vector<std::array<double, 4>>{{2.3, 4.6, 3.1, 2.2}, {8.7, 1.4, -3.3, 4.1}, {5.05, 5.05, 0.9, -0.7}})
-        for (double near : {-3.0, -2.0, -1.0, 1.0, 2.0, 3.0})
+        for (double near : {-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0})
             for (double far : {6.0, 9.0, 40.0, 1000.0})
                 for (bool reverse : {false, true}) {
-                    // near and far on opposite sides of the plane.
-                    const double far_off = near > 0 ? -far : far;
+                    // near and far on opposite sides of the plane (below
+                    // it, into the box, from a start exactly in it).
+                    const double far_off = near > 0 ? -far : near < 0 ? far : -far;
                     Vec3 p{xy[0], xy[1], 10.0 + near * step};
                     Vec3 q{xy[0] + xy[2], xy[1] + xy[3], 10.0 + far_off * step};
                     if (reverse) std::swap(p, q);
@@ -594,11 +648,13 @@ TEST_CASE("a chord starting within the tolerance of a face's plane crosses that 
                     const double bound = len / (std::fabs(near) + far) + 1e-12 * len;
                     worst = std::max(worst, std::fabs(got - want) / bound);
                     wrong += !(std::fabs(got - want) <= bound);
-                    crossing += want > 0.0 && want < len;
-                    ++checked;
+                    if (near != 0.0) {
+                        crossing += want > 0.0 && want < len;
+                        ++crossing_checked;
+                    }
                 }
-    CAPTURE(checked, worst);
-    CHECK(crossing == checked);
+    CAPTURE(crossing_checked, worst);
+    CHECK(crossing == crossing_checked);
     CHECK(wrong == 0);
 }
 

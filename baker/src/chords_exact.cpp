@@ -1566,8 +1566,11 @@ void ChordTracer::Impl::sweep(Ray& ray, bool merged, double chord_length, double
     s.inside.clear();
     // Without pieces in a face (most chords) each inside piece is added to
     // its output (zero before) as it is found: the sums of a list of them,
-    // in the same order, with no list.
-    const bool direct = on_face.empty();
+    // in the same order, with no list. A chord with media full in their
+    // faces had pieces there, not collected (Ray::full_media): the other
+    // media take the union as they would have with them, to the bit (the
+    // union merges touching pieces, which the direct sums do not).
+    const bool direct = on_face.empty() && ray.full_media == 0;
     auto emit = [&](double a, double b) {
         b = std::min(b, 1.0);
         if (!(b > a) || nonzero == 0) return;

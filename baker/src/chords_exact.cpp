@@ -134,16 +134,17 @@ struct Node {
 };
 
 // The binary hierarchy collapsed to four children a node, for traversal:
-// half the levels, and the four boxes side by side in memory.
+// half the levels, and the four boxes side by side in memory (128 bytes).
+// A node with fewer children has empty slots no chord meets (collapse()).
 struct WideNode {
     float lo[3][4], hi[3][4];  // the children's boxes, by axis
     uint32_t child[4];         // inner: a WideNode; leaf: its first triangle
     uint32_t count[4];         // 0 for inner children, else the leaf's triangles | its number << 3
-    uint32_t children;
 };
+static_assert(sizeof(WideNode) == 128, "two cache lines a node");
 
 constexpr uint32_t leaf_size = 4;
-// Where a WideNode's empty slots put their box (WideNode::children).
+// Where a WideNode's empty slots put their box (collapse()).
 constexpr float empty_slot_at = 3e37f;
 // Boxes grow by this many lattice steps on every side. Traversal runs in
 // float, whose rounding of a slab distance is below 2^-22 of the lattice's
@@ -297,14 +298,39 @@ struct Ray {
 };
 
 // The axis a face's projection drops: its normal's largest (the first of
-// equals), which add_face_overlap() and the flat faces (build_regions())
-// share.
+// equals), which the in-plane tests (InPlane) and the flat faces
+// (build_regions()) share.
 size_t dropped_axis(const int64_t n[3]) {
     size_t k = 0;
     for (size_t a = 1; a < 3; ++a)
         if (std::llabs(n[a]) > std::llabs(n[k])) k = a;
     return k;
 }
+
+// A triangle's edges in the projection that drops its normal's largest
+// axis, oriented so that its inside is on their left: what
+// add_face_overlap() and in_plane_point_on() test points of its plane
+// against, exactly in 64 bits (every factor is a lattice difference,
+// below 2^31, so each product is below 2^62 and each difference fits 63
+// bits).
+struct InPlane {
+    size_t u, w;
+    int64_t sign;  // the normal's sign along the dropped axis
+    explicit InPlane(const ExactTriangle& tri) {
+        const size_t k = dropped_axis(tri.n);
+        u = (k + 1) % 3;
+        w = (k + 2) % 3;
+        sign = tri.n[k] > 0 ? 1 : -1;
+    }
+    // sign * orient2d(a, b, q) for edge a -> b: >= 0 on the inside.
+    int64_t side(const int32_t* a, const int32_t* b, const int64_t q[3]) const {
+        return sign * ((int64_t(b[u]) - a[u]) * (q[w] - a[w]) - (int64_t(b[w]) - a[w]) * (q[u] - a[u]));
+    }
+    // How side() of q + t d grows with t.
+    int64_t slope(const int32_t* a, const int32_t* b, const int64_t d[3]) const {
+        return sign * ((int64_t(b[u]) - a[u]) * d[w] - (int64_t(b[w]) - a[w]) * d[u]);
+    }
+};
 
 // A point's n . x - n . a against a triangle's plane in double, as every
 // in-plane test computes it (the traversal's, the ring's, the flat faces').
@@ -322,25 +348,20 @@ inline double plane_dq(const double nf[3], double dp, const double df[3]) {
 // drops the normal's largest axis. Appended to ray.on_face when not empty.
 void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_t d[3], Ray& s) {
     if (tri.medium < 64 && ((s.full_media >> tri.medium) & 1) != 0) return;  // the whole chord already
-    const size_t k = dropped_axis(tri.n);
-    const size_t u = (k + 1) % 3, w = (k + 2) % 3;
-    const int64_t sign = tri.n[k] > 0 ? 1 : -1;
+    const InPlane edges(tri);
     double t0 = 0.0, t1 = 1.0;
     for (size_t e = 0; e < 3 && t0 < t1; ++e) {
         const int32_t* a = tri.v[e];
         const int32_t* b = tri.v[(e + 1) % 3];
-        // sign * orient2d(a, b, p + t d) = c0 + t c1 >= 0 on the triangle's
-        // side, exactly: every factor is below 2^31 (a lattice difference),
-        // so each product is below 2^62 and each difference fits 63 bits.
-        // Exact, two triangles sharing an edge get the same t for it (their
-        // c0 and c1 are negated), so their pieces meet without a gap, and an
-        // edge ending at the chord's end gives t = 1 exactly, so a chord that
-        // only touches a triangle at its end vertex gets no piece of it. (In
-        // double, the products' rounding had left gaps along a face's
-        // diagonal and slivers at the end.)
-        const int64_t eu = int64_t(b[u]) - a[u], ew = int64_t(b[w]) - a[w];
-        const int64_t c0 = sign * (eu * (P[w] - a[w]) - ew * (P[u] - a[u]));
-        const int64_t c1 = sign * (eu * d[w] - ew * d[u]);
+        // The side of p + t d, c0 + t c1 >= 0 on the triangle's, exactly
+        // (InPlane): two triangles sharing an edge get the same t for it
+        // (their c0 and c1 are negated), so their pieces meet without a
+        // gap, and an edge ending at the chord's end gives t = 1 exactly,
+        // so a chord that only touches a triangle at its end vertex gets no
+        // piece of it. (In double, the products' rounding had left gaps
+        // along a face's diagonal and slivers at the end.)
+        const int64_t c0 = edges.side(a, b, P);
+        const int64_t c1 = edges.slope(a, b, d);
         if (c1 == 0) {
             if (c0 < 0) return;
         } else if (c1 > 0) {
@@ -353,19 +374,11 @@ void add_face_overlap(const ExactTriangle& tri, const int64_t P[3], const int64_
 }
 
 // Whether the lattice point q, which lies in the triangle's plane exactly,
-// lies in the closed triangle: in the projection add_face_overlap() uses,
-// on the triangle's side of (or on) each edge, exactly in 64 bits (the
-// factors are lattice differences, below 2^31).
+// lies in the closed triangle: on the inside of (or on) each edge (InPlane).
 bool in_plane_point_on(const ExactTriangle& tri, const int64_t q[3]) {
-    const size_t k = dropped_axis(tri.n);
-    const size_t u = (k + 1) % 3, w = (k + 2) % 3;
-    const int64_t sign = tri.n[k] > 0 ? 1 : -1;
-    for (size_t e = 0; e < 3; ++e) {
-        const int32_t* a = tri.v[e];
-        const int32_t* b = tri.v[(e + 1) % 3];
-        const int64_t eu = int64_t(b[u]) - a[u], ew = int64_t(b[w]) - a[w];
-        if (sign * (eu * (q[w] - a[w]) - ew * (q[u] - a[u])) < 0) return false;
-    }
+    const InPlane edges(tri);
+    for (size_t e = 0; e < 3; ++e)
+        if (edges.side(tri.v[e], tri.v[(e + 1) % 3], q) < 0) return false;
     return true;
 }
 
@@ -1026,14 +1039,13 @@ uint32_t ChordTracer::Impl::collapse(uint32_t binary) {
     }
     // The empty slots: a point box far outside the lattice (|coordinates|
     // <= 2^30), which no chord's box test meets (its slab distances
-    // overflow or exceed any t range), so the packet test can take all
-    // four slots without a branch on the count.
+    // overflow or exceed any t range), so the box tests, a packet's and a
+    // single ray's, take all four slots without a count.
     for (uint32_t k = n; k < 4; ++k) {
         for (size_t a = 0; a < 3; ++a) wide[self].lo[a][k] = wide[self].hi[a][k] = empty_slot_at;
         wide[self].child[k] = 0;
         wide[self].count[k] = 0;
     }
-    wide[self].children = n;
     return self;
 }
 
@@ -1262,10 +1274,10 @@ inline uint32_t ray_node_mask(const WideNode& node, const float o[3], const floa
     }
     t0 = _mm_max_ps(_mm_max_ps(near[0], near[1]), _mm_max_ps(near[2], t0));
     t1 = _mm_min_ps(_mm_min_ps(far[0], far[1]), _mm_min_ps(far[2], t1));
-    return uint32_t(_mm_movemask_ps(_mm_cmple_ps(t0, t1))) & ((1u << node.children) - 1);
+    return uint32_t(_mm_movemask_ps(_mm_cmple_ps(t0, t1)));
 #else
     uint32_t mask = 0;
-    for (uint32_t c = 0; c < node.children; ++c) {
+    for (uint32_t c = 0; c < 4; ++c) {
         float lo = t_start, hi = t_hi;
         float near[3], far[3];
         for (size_t a = 0; a < 3; ++a) {
@@ -1436,13 +1448,12 @@ void ChordTracer::Impl::start_winding(const int64_t P[3], FanScratch& s, float s
 // as add_if_in_plane() decides it, and over the face. In those it is inside
 // along all of its length.
 uint64_t ChordTracer::Impl::media_in_faces(const FanScratch& s, const int64_t P[3], const Ray& ray, bool merged) const {
-    const int64_t* d = ray.d;
+    const int64_t Q[3] = {P[0] + ray.d[0], P[1] + ray.d[1], P[2] + ray.d[2]};
     uint64_t media_in = 0;
     for (const OriginFace& face : s.origin.faces) {
         const FaceRegion& region = regions[face.region];
         if (!merged && (region.medium >= 64 || ((media_in >> region.medium) & 1) != 0)) continue;
         if (!(std::fabs(plane_dq(face.nf, face.dp, ray.df)) <= face.tolerance)) continue;
-        const int64_t Q[3] = {P[0] + d[0], P[1] + d[1], P[2] + d[2]};
         if (!over_region(region, Q)) continue;
         if (merged) return 1;
         media_in |= uint64_t(1) << region.medium;

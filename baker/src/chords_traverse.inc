@@ -138,8 +138,8 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
                     // the triangle. Decided once a visit, not by after_start()
                     // and exact_sides() for each chord the filter keeps (on
                     // the bottle at 56, 2.65 M of the 9.33 M lanes kept in
-                    // every 16th block of columns: its flat bottom's
-                    // triangles around each origin there).
+                    // every 16th block of columns: the triangles of its
+                    // flat discs around each origin there).
                     x.missed = x.plane.have_exact && x.plane.num_sign == 0 && !in_plane_point_on(tri, P);
                 }
                 if (x.missed) continue;

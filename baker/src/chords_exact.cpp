@@ -435,13 +435,25 @@ bool origin_vertex_side(const ExactTriangle& tri, const double nf[3], const int6
     return true;
 }
 
+// How far num and nd must exceed their rounding bounds for t = num / nd in
+// double (CrossingPlane::after_start()).
+constexpr double accurate_t = 1e12;
+
 // Where a chord that crosses the triangle meets its plane: t = num / nd,
 // num = n . (a - origin), nd = n . d. Whether that is after the (shifted)
 // start is decided exactly: num and nd of one sign, or num == 0 and the
-// shift's side. In double when both are clear of their rounding bounds
-// (each product rounds below 2^-52 of itself), else in 128-bit integers;
-// num is the triangle's, so when it is not clear its exact value is found
-// once, for every chord of the packet (the origin on the plane: num == 0).
+// shift's side. In double when both exceed their rounding bounds
+// (each product rounds below 2^-52 of itself) by accurate_t (so t is
+// within 2e-12 of itself, 0.002 steps along the longest chord), else in
+// 128-bit integers, t then rounded from the exact num and nd; num is the
+// triangle's, so its exact value, when needed, is found once, for every
+// chord of the packet (the origin on the plane: num == 0). Signs alone
+// need only the bounds: until the twelfth session t was taken in double
+// whenever the signs were certain, and num and nd that had cancelled to
+// within a few thousand times their bounds gave a t off by parts in 1e8
+// (an origin 1.5 steps off a plane, a chord meeting the plane only at its
+// end, t = 0.99999998: a crossing 2.8 steps before the end, and that much
+// thickness the reversed chord did not have; fuzz_chords found it).
 // Set by init() (no default member values: the traversal keeps one per leaf
 // lane and initializes only those a chord reaches).
 struct CrossingPlane {
@@ -472,10 +484,14 @@ struct CrossingPlane {
             1e-15 * (std::fabs(nf[0]) * ray.dabs[0] + std::fabs(nf[1]) * ray.dabs[1] + std::fabs(nf[2]) * ray.dabs[2]);
         if (num_clear && std::fabs(nd_f) > nd_bound) {
             if ((num_f > 0) != (nd_f > 0)) return false;
-            t = num_f / nd_f;
-            return true;
+            if (std::fabs(num_f) > accurate_t * num_bound && std::fabs(nd_f) > accurate_t * nd_bound) {
+                t = num_f / nd_f;
+                return true;
+            }
         }
-        if (num_clear && !have_exact) exact_num(tri, V);  // rare: the chord nearly parallel to the plane
+        // The origin near the plane, or the chord nearly parallel to it (5.5%
+        // of the calls on the bottle at 40).
+        if (!have_exact) exact_num(tri, V);
         const int64_t* d = ray.d;
         const i128 nd = i128(tri.n[0]) * d[0] + i128(tri.n[1]) * d[1] + i128(tri.n[2]) * d[2];
         const int after = num_sign != 0 ? num_sign * sign_of(nd) : -shift_side(tri.n) * sign_of(nd);

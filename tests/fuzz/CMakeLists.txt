@@ -43,3 +43,16 @@ else()
   set_tests_properties(fuzz_replay.tlut PROPERTIES TIMEOUT 120)
 endif()
 target_link_libraries(fuzz_tlut PRIVATE lucent::runtime)
+
+# The exact chord engine against the CGAL reference engine, on small
+# generated solids.
+if(LUCENT_BUILD_FUZZ)
+  add_executable(fuzz_chords fuzz_chords.cpp)
+  target_compile_options(fuzz_chords PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_chords PRIVATE -fsanitize=fuzzer,address,undefined)
+else()
+  add_executable(fuzz_chords fuzz_chords.cpp replay_main.cpp)
+  add_test(NAME fuzz_replay.chords COMMAND fuzz_chords "${CMAKE_CURRENT_SOURCE_DIR}/corpus_chords")
+  set_tests_properties(fuzz_replay.chords PROPERTIES TIMEOUT 300)
+endif()
+target_link_libraries(fuzz_chords PRIVATE lucent::baker)

@@ -178,11 +178,16 @@ ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& ce
 
 // The reference engine, built on CGAL, for tests and the benchmark only: an
 // AABB tree gives every intersection of the segment with the triangles; the
-// pieces between consecutive intersections are classified by CGAL's
-// Side_of_triangle_mesh at their midpoints (inside or on the boundary
-// counts); pieces lying in a face within `surface_tolerance` of both
-// endpoints count as inside, as in ChordTracer. Slow (tens of microseconds
-// a chord) and independent of ChordTracer's predicates and traversal.
+// pieces between consecutive intersections are inside where the winding
+// number at a point of theirs off the boundary is not zero (each shell's
+// parity by CGAL's Side_of_triangle_mesh, times its orientation); pieces
+// lying in a face, over a triangle whose plane holds both endpoints within
+// `surface_tolerance`, count as inside, as in ChordTracer. Slow (hundreds of
+// microseconds a chord) and independent of ChordTracer's predicates and
+// traversal. It works in double: a chord along an edge whose endpoints are
+// a rounding off it (computed on it) can come out outside both faces,
+// where ChordTracer, on its lattice, finds it in them (fuzz_chords skips
+// those).
 class ReferenceChordTracer {
 public:
     ReferenceChordTracer(const std::vector<const Solid*>& solids, double surface_tolerance);

@@ -35,6 +35,6 @@ lucent_fuzz_target(tlut fuzz_tlut.cpp lucent::runtime 120 "${PROJECT_SOURCE_DIR}
                    "${CMAKE_CURRENT_SOURCE_DIR}/corpus_tlut")
 
 # The exact chord engine against the CGAL reference engine, on small
-# generated solids. corpus_chords: hand-made seeds and every input a
-# campaign found failing (docs/chords.md).
+# generated solids. corpus_chords: hand-made seeds, every input a campaign
+# found failing (found_*, docs/chords.md), and 40 of a campaign's corpus.
 lucent_fuzz_target(chords fuzz_chords.cpp lucent::baker 300 "${CMAKE_CURRENT_SOURCE_DIR}/corpus_chords")

@@ -6,11 +6,12 @@
 #include "lucent/baker/hilbert.hpp"
 #include "lucent/baker/vec3.hpp"
 
+#include "union_find.hpp"
+
 #include <algorithm>
 #include <limits>
 #include <cmath>
 #include <deque>
-#include <numeric>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -21,23 +22,16 @@ namespace {
 
 // Per-solid connected components of the welded surface.
 std::vector<uint32_t> triangle_components(const Solid& s, uint32_t& count) {
-    std::vector<uint32_t> parent(s.points.size());
-    std::iota(parent.begin(), parent.end(), 0u);
-    auto find = [&](uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    };
+    UnionFind points(s.points.size());
     for (const auto& t : s.triangles) {
-        const uint32_t a = find(t[0]), b = find(t[1]), c = find(t[2]);
-        parent[std::max(a, b)] = std::min(a, b);
-        const uint32_t ab = find(a);
-        parent[std::max(ab, c)] = std::min(ab, c);
+        points.unite(t[0], t[1]);
+        points.unite(t[1], t[2]);
     }
     std::vector<uint32_t> label(s.points.size(), UINT32_MAX);
     count = 0;
     std::vector<uint32_t> vertex_component(s.points.size(), UINT32_MAX);
     for (uint32_t v = 0; v < s.points.size(); ++v) {
-        const uint32_t r = find(v);
+        const uint32_t r = points.find(v);
         if (label[r] == UINT32_MAX) label[r] = count++;
         vertex_component[v] = label[r];
     }

@@ -5,6 +5,8 @@
 
 #include "lucent/baker/vec3.hpp"
 
+#include "union_find.hpp"
+
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
@@ -63,21 +65,16 @@ void add_triangles(Mesh& mesh, const Solid& s, const std::vector<uint32_t>& whic
 // The solid's shells: its triangles grouped by shared edges (two shells
 // that touch at a vertex stay apart), each group's triangle indices.
 std::vector<std::vector<uint32_t>> shells_of(const Solid& s) {
-    std::vector<uint32_t> parent(s.triangles.size());
-    std::iota(parent.begin(), parent.end(), 0u);
-    auto find = [&](uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    };
+    UnionFind triangles(s.triangles.size());
     std::map<std::pair<uint32_t, uint32_t>, uint32_t> first_of_edge;
     for (uint32_t k = 0; k < s.triangles.size(); ++k)
         for (size_t e = 0; e < 3; ++e) {
             const uint32_t a = s.triangles[k][e], b = s.triangles[k][(e + 1) % 3];
             const auto [it, added] = first_of_edge.emplace(std::minmax(a, b), k);
-            if (!added) parent[std::max(find(k), find(it->second))] = std::min(find(k), find(it->second));
+            if (!added) triangles.unite(k, it->second);
         }
     std::map<uint32_t, std::vector<uint32_t>> groups;
-    for (uint32_t k = 0; k < s.triangles.size(); ++k) groups[find(k)].push_back(k);
+    for (uint32_t k = 0; k < s.triangles.size(); ++k) groups[triangles.find(k)].push_back(k);
     std::vector<std::vector<uint32_t>> out;
     for (auto& [root, members] : groups) out.push_back(std::move(members));
     return out;

@@ -1,13 +1,14 @@
 // Welding and checking the per-medium triangle sets.
 #include "lucent/baker/solids.hpp"
 
+#include "union_find.hpp"
+
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/box_intersection_d.h>
 #include <CGAL/intersections.h>
 
 #include <algorithm>
 #include <cstring>
-#include <numeric>
 #include <unordered_map>
 
 namespace lucent {
@@ -37,19 +38,6 @@ PositionKey key_of(const Vec3& p) {
     }
     return k;
 }
-
-struct UnionFind {
-    std::vector<uint32_t> parent;
-    explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-    uint32_t find(uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    }
-    void unite(uint32_t a, uint32_t b) {
-        a = find(a); b = find(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-};
 
 KPoint kp(const Vec3& p) { return KPoint(p[0], p[1], p[2]); }
 

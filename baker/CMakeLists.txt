@@ -49,6 +49,7 @@ add_library(lucent_baker STATIC
   src/chords_voxel.cpp
   src/chords_exact.cpp
   src/chords_reference.cpp
+  src/hull_faces.cpp
   src/exr.cpp
   src/lut.cpp
   src/render.cpp

@@ -228,6 +228,7 @@ static int run_bench(int argc, char** argv) {
         // its own: the fans below are a sixteenth of the table's).
         auto c0 = Clock::now();
         const std::vector<float> clearances = tracer.end_clearances(points.data(), m);
+        const lucent::ChordTracer::HullSides hull = tracer.hull_sides(points.data(), m);
         const double t_clearances = seconds_since(c0);
         {
             // columns() runs on the calling thread: one thread, as Embree's
@@ -237,7 +238,7 @@ static int run_bench(int argc, char** argv) {
             };
             for (int run = 0; run < runs; ++run) {
                 auto t0 = Clock::now();
-                for (const auto& [j0, j1] : blocks) tracer.columns(points.data(), clearances.data(), j0, j1, false, add);
+                for (const auto& [j0, j1] : blocks) tracer.columns(points.data(), clearances.data(), j0, j1, false, add, &hull);
                 t_fast.push_back(seconds_since(t0));
                 std::vector<Hit> h;
                 t0 = Clock::now();
@@ -269,7 +270,7 @@ static int run_bench(int argc, char** argv) {
         const double t_ref = median(t_refs);
         const double fast = double(chords) / median(t_fast), emb = double(chords) / median(t_embree),
                      cg = double(ref_chords) / t_ref;
-        std::printf("%-12s %4u %6u %9llu | %9.3g %9.3g %9.3g | %7.2f %7.1f   (end clearances of the %u cells: %.1f ms)\n",
+        std::printf("%-12s %4u %6u %9llu | %9.3g %9.3g %9.3g | %7.2f %7.1f   (end clearances and hull sides of the %u cells: %.1f ms)\n",
                     sc.name, sc.resolution, m, static_cast<unsigned long long>(chords), fast, emb, cg, fast / emb,
                     fast / cg, m, 1e3 * t_clearances);
         std::fflush(stdout);

@@ -863,30 +863,100 @@ TEST_CASE("a fan of chords gives what its chords give one by one, to the bit", "
     CHECK(differ == 0);
 }
 
+TEST_CASE("the hull triangles are the cube's sides of the cube-cavity and none of its cavity", "[chords]") {
+    // ChordTracer splits off the triangles in a face of the convex hull of
+    // every vertex (hull_face_triangles()). On the cube-cavity those are
+    // the cube's sides, counted here independently: the triangles whose
+    // three vertices share the least or the greatest coordinate on an axis.
+    // A convex mesh (every triangle on the hull) is not split.
+    const CellsResult r = cells_of(make_sample("cube-cavity"), 12);
+    REQUIRE(r.solid_ptrs.size() == 1);
+    const Solid& solid = *r.solid_ptrs[0];
+    Vec3 lo = solid.points[0], hi = solid.points[0];
+    for (const Vec3& p : solid.points)
+        for (size_t a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], p[a]);
+            hi[a] = std::max(hi[a], p[a]);
+        }
+    size_t sides = 0;
+    for (const auto& t : solid.triangles) {
+        bool on_side = false;
+        for (size_t a = 0; a < 3; ++a) {
+            bool all_lo = true, all_hi = true;
+            for (uint32_t v : t) {
+                all_lo &= solid.points[v][a] == lo[a];
+                all_hi &= solid.points[v][a] == hi[a];
+            }
+            on_side |= all_lo || all_hi;
+        }
+        sides += on_side;
+    }
+    const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+    CAPTURE(solid.triangles.size());
+    CHECK(sides > 0);
+    CHECK(sides < solid.triangles.size());
+    CHECK(tracer.hull_triangles() == sides);
+
+    Primitive block;
+    add_box(block, {0, 0, 0}, {1, 2, 3}, false);
+    const CellsResult box = cells_of(scene_of_media({block}), 8);
+    const ChordTracer convex(box.solid_ptrs, box.cells.grid);
+    CHECK(convex.hull_triangles() == 0);
+}
+
 TEST_CASE("columns traced a block of targets at a time give the bits of fans traced column by column", "[chords]") {
     // ChordTracer::columns() keeps each origin's prepared state while it
     // traces a block of origins a target block at a time; blocks start and
     // end anywhere (odd sizes, past the target block of 256), and a box in
-    // box has chords answered in flat faces.
+    // box has chords answered in flat faces. Given the points' hull sides
+    // (ChordTracer::hull_sides()), most chords skip the hull triangles'
+    // part of the hierarchy and test the few the origin lies on: the same
+    // bits again, on surface points (a step off their planes, either side,
+    // or on them) and voxel centres (beyond the hull's planes). Without the
+    // flat faces, the box's chords along its sides are traced (both ends
+    // near one hull plane: they search the hull part, for their pieces in
+    // the plane).
     const Primitive boxes = tiled_box_in_box();
     struct Case {
         const char* name;
         Scene scene;
         uint32_t n;
+        Endpoints endpoints;
+        bool faces;
     };
     std::vector<Case> cases;
-    cases.push_back({"bottle", make_sample("bottle"), 24});
-    cases.push_back({"box in box", scene_of_media({boxes}), 12});
+    cases.push_back({"bottle", make_sample("bottle"), 24, Endpoints::surface, true});
+    cases.push_back({"box in box", scene_of_media({boxes}), 12, Endpoints::surface, true});
+    cases.push_back({"box in box, no flat faces", scene_of_media({boxes}), 12, Endpoints::surface, false});
+    cases.push_back({"box in box, centres", scene_of_media({boxes}), 12, Endpoints::centre, true});
+    cases.push_back({"cube-cavity", make_sample("cube-cavity"), 12, Endpoints::surface, true});
     for (const Case& c : cases) {
         const CellsResult r = cells_of(c.scene, c.n);
+        if (!c.faces) ::setenv("LUCENT_NO_FACE_REGIONS", "1", 1);
         const ChordTracer tracer(r.solid_ptrs, r.cells.grid);
+        ::unsetenv("LUCENT_NO_FACE_REGIONS");
         std::vector<Vec3> points;
-        for (const Cell& cell : r.cells.cells) points.push_back(cell.point);
+        for (const Cell& cell : r.cells.cells) points.push_back(cell.endpoint(c.endpoints));
         const uint32_t m = uint32_t(points.size());
-        REQUIRE(m > 600);
+        REQUIRE(m > 500);
         const std::vector<float> clearances = tracer.end_clearances(points.data(), m);
+        const ChordTracer::HullSides hull_sides = tracer.hull_sides(points.data(), m);
+        // The hull is split off and some points are not beyond a plane
+        // (their chords skip the hull part): both ways are taken. Surface
+        // points on the hull lie near planes (the voxel centres of the
+        // cavity's cells near none).
+        size_t beyond = 0;
+        for (uint8_t b : hull_sides.beyond) beyond += b;
+        CAPTURE(c.name, tracer.hull_triangles(), beyond, hull_sides.entries.size());
+        REQUIRE(tracer.hull_triangles() > 0);
+        if (c.endpoints == Endpoints::centre) CHECK(beyond > 0);
+        CHECK(beyond < m);
+        if (c.endpoints == Endpoints::surface) CHECK(hull_sides.entries.size() > m / 2);
         for (bool merged : {false, true}) {
-            for (bool cleared : {false, true}) {
+            for (int mode : {0, 1, 2}) {
+                // 0: no clearances, 1: clearances, 2: clearances and hull sides.
+                const bool cleared = mode > 0;
+                const ChordTracer::HullSides* hull = mode == 2 ? &hull_sides : nullptr;
                 const size_t outputs = merged ? 1 : tracer.media();
                 const float* clear = cleared ? clearances.data() : nullptr;
                 // Each entry's value and how many times it was handed over.
@@ -907,10 +977,11 @@ TEST_CASE("columns traced a block of targets at a time give the bits of fans tra
                 // Blocks of 1, 7, 300 and the rest, in an order that is not
                 // the columns'.
                 const uint32_t cuts[] = {0, 1, 8, 308, m};
-                for (size_t b : {3, 0, 2, 1}) tracer.columns(points.data(), clear, cuts[b], cuts[b + 1], merged, sink);
+                for (size_t b : {3, 0, 2, 1})
+                    tracer.columns(points.data(), clear, cuts[b], cuts[b + 1], merged, sink, hull);
                 // Empty and reversed ranges hand over nothing.
-                tracer.columns(points.data(), clear, 5, 5, merged, sink);
-                tracer.columns(points.data(), clear, 9, 2, merged, sink);
+                tracer.columns(points.data(), clear, 5, 5, merged, sink, hull);
+                tracer.columns(points.data(), clear, 9, 2, merged, sink, hull);
                 size_t differ = 0, not_once = 0;
                 std::vector<double> fan(size_t(m) * outputs);
                 for (uint32_t j = 0; j < m; ++j) {
@@ -921,7 +992,7 @@ TEST_CASE("columns traced a block of targets at a time give the bits of fans tra
                             differ += got[packed_index(i, j) * outputs + ch] != fan[size_t(i) * outputs + ch];
                     }
                 }
-                CAPTURE(c.name, merged, cleared, m);
+                CAPTURE(merged, mode, m);
                 CHECK(outside == 0);
                 CHECK(not_once == 0);
                 CHECK(differ == 0);

@@ -2,6 +2,7 @@
 #include "lucent/baker/chords.hpp"
 
 #include "chords_table.hpp"
+#include "hull_faces.hpp"
 
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/vec3.hpp"
@@ -82,6 +83,8 @@ struct Triangle {
     double offset;      // nf . a
     double n_length;    // |n|
     uint16_t medium;
+    int8_t hull;        // hull_face_triangles()' sign
+    uint32_t hull_plane;  // and plane
 };
 
 // What the exact tests read of a triangle, one cache line: a traversal
@@ -390,6 +393,26 @@ void add_if_in_plane(const ExactTriangle& tri, const TrianglePlane& plane, doubl
 }
 
 
+// X[e] = V[e] x V[e + 1], what exact_sides() takes of a triangle's
+// vertices relative to the origin (lattice differences: 62 bits each).
+inline void edge_products(const int64_t V[3][3], int64_t X[3][3]) {
+    for (size_t e = 0; e < 3; ++e) {
+        const int64_t* A = V[e];
+        const int64_t* B = V[(e + 1) % 3];
+        X[e][0] = A[1] * B[2] - A[2] * B[1];
+        X[e][1] = A[2] * B[0] - A[0] * B[2];
+        X[e][2] = A[0] * B[1] - A[1] * B[0];
+    }
+}
+
+// Whether the chord's end (d, from the origin) is a vertex of the triangle
+// (V: relative to the origin). One branch: the comparisons' bits combined.
+inline bool ends_at_vertex(const int64_t V[3][3], const int64_t d[3]) {
+    return ((V[0][0] ^ d[0]) | (V[0][1] ^ d[1]) | (V[0][2] ^ d[2])) == 0 ||
+           ((V[1][0] ^ d[0]) | (V[1][1] ^ d[1]) | (V[1][2] ^ d[2])) == 0 ||
+           ((V[2][0] ^ d[0]) | (V[2][1] ^ d[1]) | (V[2][2] ^ d[2])) == 0;
+}
+
 // Whether the shifted line from the origin along d crosses the triangle
 // (V: its vertices relative to the origin; X[e] = V[e] x V[e + 1]), and the
 // sign its three edge products then share. Exact.
@@ -462,7 +485,8 @@ struct CrossingPlane {
     bool num_clear;
     int num_sign;       // exact, once have_exact
     double num_exact;   // double(num), once have_exact
-    bool have_exact;    // num_sign and num_exact are set
+    i128 num;           // once have_exact
+    bool have_exact;    // num_sign, num_exact and num are set
     void init(const ExactTriangle& tri, const int64_t V[3][3]) {
         have_exact = false;
         for (size_t a = 0; a < 3; ++a) nf[a] = double(tri.n[a]);
@@ -473,7 +497,7 @@ struct CrossingPlane {
         if (!num_clear) exact_num(tri, V);
     }
     void exact_num(const ExactTriangle& tri, const int64_t V[3][3]) {
-        const i128 num = i128(tri.n[0]) * V[0][0] + i128(tri.n[1]) * V[0][1] + i128(tri.n[2]) * V[0][2];
+        num = i128(tri.n[0]) * V[0][0] + i128(tri.n[1]) * V[0][1] + i128(tri.n[2]) * V[0][2];
         num_sign = sign_of(num);
         have_exact = true;
         num_exact = num_sign == 0 ? 0.0 : double(num);
@@ -486,7 +510,8 @@ struct CrossingPlane {
             if ((num_f > 0) != (nd_f > 0)) return false;
             if (std::fabs(num_f) > accurate_t * num_bound && std::fabs(nd_f) > accurate_t * nd_bound) {
                 t = num_f / nd_f;
-                return true;
+                // Near the end, whether t < 1 is decided exactly (below).
+                if (std::fabs(t - 1.0) > 1e-10) return true;
             }
         }
         // The origin near the plane, or the chord nearly parallel to it (5.5%
@@ -496,7 +521,14 @@ struct CrossingPlane {
         const i128 nd = i128(tri.n[0]) * d[0] + i128(tri.n[1]) * d[1] + i128(tri.n[2]) * d[2];
         const int after = num_sign != 0 ? num_sign * sign_of(nd) : -shift_side(tri.n) * sign_of(nd);
         if (after <= 0) return false;
-        t = num_sign == 0 ? 0.0 : std::max(0.0, num_exact / double(nd));
+        // At the end or past it (|num| >= |nd|, of one sign: the end on the
+        // plane or beyond it) t is 1 or more, exactly: such a crossing
+        // changes nothing (the chord ends there), and one whose rounded t
+        // fell below 1 would add a sliver of the rounding's length
+        // (HullSides relies on it: an end on a plane meets it at t = 1).
+        if (num_sign == 0) t = 0.0;
+        else if ((num_sign > 0 ? num : -num) >= (nd > 0 ? nd : -nd)) t = 1.0;
+        else t = std::min(std::max(0.0, num_exact / double(nd)), 1.0);
         return true;
     }
 };
@@ -564,6 +596,14 @@ struct FanOrigin {
     std::vector<OriginFace> faces;   // Impl::origin_ring()'s
     std::vector<RingTriangle> ring;  // the triangles with the origin as a vertex (Impl::origin_ring())
     std::vector<int> start_winding;  // each medium's winding number at the (shifted) origin
+    // The hull planes the origin lies near (ChordTracer::HullSides'
+    // entries: plane << 2 | side + 1), and hull_active, the triangles of
+    // those it lies on that a chord from it may cross wherever the chord
+    // ends: those it lies on but has not as a vertex (ring's). hull_all: no
+    // list, or the origin beyond a plane: every chord searches the hull
+    // triangles' subtree.
+    std::vector<uint32_t> hull_near, hull_active;
+    bool hull_all = true;
 };
 
 struct FanScratch {
@@ -595,17 +635,41 @@ struct ChordTracer::Impl {
     static constexpr double min_region_voxels = 2.0;  // build_regions()
     bool use_regions = true;  // LUCENT_NO_FACE_REGIONS unset: regions built and used
     uint32_t max_depth = 0;  // the traversal stack needs at most 3 max_depth + 1 entries
+    // The hull triangles (those in a face of the convex hull of every
+    // vertex, hull_face_triangles()): triangles[hull_first, size()), in a
+    // subtree of their own, wide[0]'s child 1 (the others' is child 0).
+    // Every vertex lies on the inner side of their planes, or on them, and
+    // so do the cells' surface points, up to the rounding; a chord meets
+    // such a triangle only if an end lies within the tolerance of its plane
+    // or beyond it (HullSides). Without hull triangles, or without others,
+    // the tree is not split and hull_first is triangles.size().
+    bool use_hull_split = true;  // LUCENT_NO_HULL_SPLIT unset
+    bool hull_split = false;
+    uint32_t hull_first = 0;
+    // The planes of the hull triangles (a cylinder's side tiled in strips
+    // has one a strip), each with its triangles, hull_members[first, first
+    // + count): n and a those of its first triangle, n turned outward.
+    struct HullPlane {
+        int64_t n[3];
+        int32_t a[3];
+        double nf[3], offset, n_length;  // as TrianglePlane's
+        uint32_t first, count;
+    };
+    std::vector<HullPlane> hull_planes;
+    std::vector<uint32_t> hull_members;
 
     void build(const std::vector<const Solid*>& solids, const Grid& grid);
-    uint32_t collapse(uint32_t binary);
+    uint32_t collapse(uint32_t binary, bool expand = true);
     uint32_t build_node(uint32_t self, std::vector<uint32_t>& ids, std::vector<std::array<float, 3>>& centroids,
                         const std::vector<Triangle>& tris, uint32_t begin, uint32_t end, std::vector<Triangle>& out,
                         uint32_t depth);
     bool use_avx2 = false;  // the CPU has AVX2: traverse_avx2()
-    void traverse(const int64_t P[3], FanScratch& s, size_t count) const;
-    void traverse_baseline(const int64_t P[3], FanScratch& s, size_t count) const;
+    // hull_rays: the rays (bits) traversed through the hull triangles' subtree too;
+    // the others are given those triangles' crossings by hull_crossings().
+    void traverse(const int64_t P[3], FanScratch& s, size_t count, uint32_t hull_rays = ~0u) const;
+    void traverse_baseline(const int64_t P[3], FanScratch& s, size_t count, uint32_t hull_rays) const;
 #if LUCENT_CHORDS_AVX2
-    void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count) const;
+    void traverse_avx2(const int64_t P[3], FanScratch& s, size_t count, uint32_t hull_rays) const;
 #endif
     void build_regions(double voxel_steps);
     bool over_region(const FaceRegion& region, const int64_t Q[3]) const;
@@ -613,16 +677,21 @@ struct ChordTracer::Impl {
     uint64_t media_in_faces(const FanScratch& s, const int64_t P[3], const Ray& ray, bool merged) const;
     void ring_crossings(const int64_t P[3], FanScratch& s, size_t count) const;
     void start_winding(const int64_t P[3], FanScratch& s, float start_clearance) const;
-    void prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s) const;
+    void prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s,
+                        const ChordTracer::HullSides* hull = nullptr, size_t point = 0) const;
+    void hull_crossings(const int64_t P[3], const FanOrigin& origin, Ray& ray) const;
+    void hull_crossing(uint32_t k, const int64_t P[3], const double Pf[3], Ray& ray) const;
+    void hull_list(const int64_t X[3], std::vector<uint32_t>& entries, size_t limit) const;
     size_t fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out, const float* clearances,
                float origin_clearance, FanScratch& s) const;
     size_t trace_fan(const Vec3& origin, const int64_t P[3], const Vec3* targets, size_t count, bool merged,
-                     double* out, const float* clearances, float origin_clearance, FanScratch& s) const;
+                     double* out, const float* clearances, float origin_clearance, FanScratch& s,
+                     const ChordTracer::HullSides* hull = nullptr, size_t first_target = 0) const;
     // Targets a block in columns(): 64 to 1024 each gave 11-17% over fan by
     // fan on the bottle at 56, 256 and 1024 15-18% at 96 (docs/chords.md).
     static constexpr uint32_t column_target_block = 256;
     void columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
-                 const ColumnSink& sink, FanScratch& s) const;
+                 const ColumnSink& sink, FanScratch& s, const ChordTracer::HullSides* hull) const;
     double clearance(const int64_t Q[3]) const;
     void sweep(Ray& ray, bool merged, double chord_length, double* result, FanScratch& s) const;
 };
@@ -659,6 +728,25 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
         }
     }
     if (tris.size() >= (uint64_t(1) << 31)) throw Error(Status::unsupported, "too many triangles");
+    size_t hull_count = 0;
+    {
+        std::vector<std::array<std::array<int32_t, 3>, 3>> corners(tris.size());
+        std::vector<std::array<int64_t, 3>> normals(tris.size());
+        for (size_t k = 0; k < tris.size(); ++k) {
+            for (size_t v = 0; v < 3; ++v)
+                for (size_t a = 0; a < 3; ++a) corners[k][v][a] = tris[k].v[v][a];
+            for (size_t a = 0; a < 3; ++a) normals[k][a] = tris[k].n[a];
+        }
+        const HullFaces marks = hull_face_triangles(corners, normals);
+        for (size_t k = 0; k < tris.size(); ++k) {
+            tris[k].hull = marks.sign[k];
+            tris[k].hull_plane = marks.plane[k];
+            hull_count += marks.sign[k] != 0;
+        }
+        hull_planes.assign(marks.planes, HullPlane{});
+    }
+    // HullSides' entries hold a plane's number in 30 bits.
+    hull_split = use_hull_split && hull_count > 0 && hull_count < tris.size() && tris.size() < (size_t(1) << 30);
     std::vector<uint32_t> ids(tris.size());
     std::vector<std::array<float, 3>> centroids(tris.size());
     for (uint32_t i = 0; i < tris.size(); ++i) {
@@ -671,8 +759,27 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
     std::vector<Triangle> ordered;  // in leaf order
     ordered.reserve(tris.size());
     nodes.emplace_back();
-    build_node(0, ids, centroids, tris, 0, uint32_t(tris.size()), ordered, 0);
-    if (nodes[0].count == 0) collapse(0);
+    if (hull_split) {
+        // The root's children: the other triangles, then the hull's, each
+        // subtree built as a whole tree is; the root's wide node keeps the
+        // two apart (no collapse), so a traversal can leave either out.
+        const auto hull_begin = std::stable_partition(ids.begin(), ids.end(), [&](uint32_t id) { return tris[id].hull == 0; });
+        const uint32_t split = uint32_t(hull_begin - ids.begin());
+        nodes.emplace_back();
+        nodes.emplace_back();
+        nodes[0].first = 1;
+        nodes[0].count = 0;
+        build_node(1, ids, centroids, tris, 0, split, ordered, 1);
+        build_node(2, ids, centroids, tris, split, uint32_t(tris.size()), ordered, 1);
+        for (size_t a = 0; a < 3; ++a) {
+            nodes[0].lo[a] = std::min(nodes[1].lo[a], nodes[2].lo[a]);
+            nodes[0].hi[a] = std::max(nodes[1].hi[a], nodes[2].hi[a]);
+        }
+        collapse(0, false);
+    } else {
+        build_node(0, ids, centroids, tris, 0, uint32_t(tris.size()), ordered, 0);
+        if (nodes[0].count == 0) collapse(0);
+    }
     triangles.resize(ordered.size());
     planes.resize(ordered.size());
     for (size_t k = 0; k < ordered.size(); ++k) {
@@ -682,6 +789,35 @@ void ChordTracer::Impl::build(const std::vector<const Solid*>& solids, const Gri
         std::memcpy(x.n, tri.n, sizeof x.n);
         x.medium = tri.medium;
         planes[k] = TrianglePlane{{tri.nf[0], tri.nf[1], tri.nf[2]}, tri.offset, tri.n_length};
+    }
+    hull_first = uint32_t(ordered.size());
+    hull_members.clear();
+    if (hull_split) {
+        hull_first = uint32_t(ordered.size() - hull_count);
+        for (size_t k = hull_first; k < ordered.size(); ++k) ++hull_planes[ordered[k].hull_plane].count;
+        uint32_t first = 0;
+        for (HullPlane& h : hull_planes) {
+            h.first = first;
+            first += h.count;
+            h.count = 0;
+        }
+        hull_members.resize(hull_count);
+        for (uint32_t k = hull_first; k < ordered.size(); ++k) {
+            const Triangle& tri = ordered[k];
+            HullPlane& h = hull_planes[tri.hull_plane];
+            if (h.count == 0) {
+                for (size_t a = 0; a < 3; ++a) {
+                    h.n[a] = tri.hull * tri.n[a];
+                    h.a[a] = tri.v[0][a];
+                    h.nf[a] = double(h.n[a]);
+                }
+                h.offset = h.nf[0] * h.a[0] + h.nf[1] * h.a[1] + h.nf[2] * h.a[2];
+                h.n_length = tri.n_length;
+            }
+            hull_members[h.first + h.count++] = k;
+        }
+    } else {
+        hull_planes.clear();
     }
     // WideNode::count holds a leaf's number above its three bits of count.
     if (leaves >= (uint32_t(1) << 29)) throw Error(Status::unsupported, "too many triangles");
@@ -1023,13 +1159,13 @@ bool ChordTracer::Impl::over_region(const FaceRegion& region, const int64_t Q[3]
 // The wide node of binary inner node `binary`: its children, and while there
 // are fewer than four, the inner child with the largest box replaced by its
 // two (a fixed rule, so the tree is deterministic).
-uint32_t ChordTracer::Impl::collapse(uint32_t binary) {
+uint32_t ChordTracer::Impl::collapse(uint32_t binary, bool expand) {
     const uint32_t self = uint32_t(wide.size());
     wide.emplace_back();
     uint32_t kids[4] = {nodes[binary].first, nodes[binary].first + 1, 0, 0};
     uint32_t n = 2;
     auto area = [&](uint32_t b) { return half_area(nodes[b].lo, nodes[b].hi); };
-    while (n < 4) {
+    while (expand && n < 4) {
         int pick = -1;
         for (uint32_t k = 0; k < n; ++k)
             if (nodes[kids[k]].count == 0 && (pick < 0 || area(kids[k]) > area(kids[size_t(pick)]))) pick = int(k);
@@ -1360,15 +1496,15 @@ inline uint32_t ray_node_mask(const WideNode& node, const float o[3], const floa
 
 // The rays' crossings of the triangles in s.origin.ring (those with P as a vertex),
 // then the traversal for every other triangle.
-void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count) const {
+void ChordTracer::Impl::traverse(const int64_t P[3], FanScratch& s, size_t count, uint32_t hull_rays) const {
     ring_crossings(P, s, count);
 #if LUCENT_CHORDS_AVX2
     if (use_avx2) {
-        traverse_avx2(P, s, count);
+        traverse_avx2(P, s, count, hull_rays);
         return;
     }
 #endif
-    traverse_baseline(P, s, count);
+    traverse_baseline(P, s, count, hull_rays);
 }
 
 // The triangles with P as a vertex (in the traversal's order, a fixed one):
@@ -1477,9 +1613,95 @@ uint64_t ChordTracer::Impl::media_in_faces(const FanScratch& s, const int64_t P[
     return media_in;
 }
 
-void ChordTracer::Impl::prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s) const {
+void ChordTracer::Impl::prepare_origin(const int64_t P[3], float origin_clearance, FanScratch& s,
+                                       const ChordTracer::HullSides* hull, size_t point) const {
     origin_ring(P, s);
     start_winding(P, s, origin_clearance);
+    FanOrigin& o = s.origin;
+    o.hull_near.clear();
+    o.hull_active.clear();
+    o.hull_all = hull == nullptr || hull->beyond[point] != 0;
+    if (o.hull_all) return;
+    for (uint32_t e = hull->begin[point]; e < hull->begin[point + 1]; ++e) {
+        const uint32_t entry = hull->entries[e];
+        o.hull_near.push_back(entry);
+        if ((entry & 3) != 1) continue;
+        const HullPlane& h = hull_planes[entry >> 2];
+        for (uint32_t m = h.first; m < h.first + h.count; ++m) {
+            const ExactTriangle& tri = triangles[hull_members[m]];
+            if (in_plane_point_on(tri, P) && !has_vertex(tri, P)) o.hull_active.push_back(hull_members[m]);
+        }
+    }
+}
+
+// The hull triangles' crossings of a chord from the origin whose end lies
+// beyond none of the hull planes and near none that the origin lies near
+// (else the chord searches their subtree, trace_fan()), as that search
+// would find them (the leaf's tests, without its float filter, which only
+// rules out what they rule out). Both ends are then on the inner side of
+// every plane, or on it, and on the same plane only if one of them is
+// beyond the tolerance: the chord can cross a plane only at an end that
+// lies on it. At the end it gives t = 1, which changes nothing; at the
+// origin, it crosses the triangles the origin lies on
+// (FanOrigin::hull_active), unless it has them as a vertex
+// (ring_crossings()'), and only those.
+void ChordTracer::Impl::hull_crossings(const int64_t P[3], const FanOrigin& origin, Ray& ray) const {
+    const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
+    for (uint32_t k : origin.hull_active) hull_crossing(k, P, Pf, ray);
+}
+
+// Whether two sorted lists of hull planes (HullSides' entries) share one.
+bool shares_hull_plane(const uint32_t* a, size_t a_count, const uint32_t* b, size_t b_count) {
+    size_t i = 0, j = 0;
+    while (i < a_count && j < b_count) {
+        const uint32_t pa = a[i] >> 2, pb = b[j] >> 2;
+        if (pa == pb) return true;
+        if (pa < pb) ++i;
+        else ++j;
+    }
+    return false;
+}
+
+// Triangle k against one chord from P, as a leaf visit decides it.
+void ChordTracer::Impl::hull_crossing(uint32_t k, const int64_t P[3], const double Pf[3], Ray& ray) const {
+    const ExactTriangle& tri = triangles[k];
+    const TrianglePlane& plane = planes[k];
+    const double dp = plane_dp(plane, Pf);
+    if (std::fabs(dp) <= surface_steps * plane.n_length) {
+        if (has_vertex(tri, P)) return;
+        add_if_in_plane(tri, plane, dp, P, ray);
+    }
+    int64_t V[3][3];
+    for (size_t v = 0; v < 3; ++v)
+        for (size_t x = 0; x < 3; ++x) V[v][x] = int64_t(tri.v[v][x]) - P[x];
+    CrossingPlane crossing;
+    crossing.init(tri, V);
+    if (crossing.have_exact && crossing.num_sign == 0 && !in_plane_point_on(tri, P)) return;
+    double t;
+    if (!crossing.after_start(tri, V, ray, t) || t >= 1.0 || ends_at_vertex(V, ray.d)) return;
+    int64_t X[3][3];
+    edge_products(V, X);
+    int side0 = 0;
+    if (!exact_sides(ray.d, V, X, side0)) return;
+    add_crossing(ray.crossings, t, -side0, tri.medium);
+}
+
+// The hull planes X (lattice) lies beyond or within the tolerance and two
+// steps of (HullSides' entries: plane << 2 | side + 1), by plane; stops
+// past limit.
+void ChordTracer::Impl::hull_list(const int64_t X[3], std::vector<uint32_t>& entries, size_t limit) const {
+    entries.clear();
+    // dp in double is within 2^-19 |n| of n . X - n . a (|X| < 2^30, nf and
+    // the offset rounded once each): two steps of margin cover it.
+    constexpr double near_steps = surface_steps + 2.0;
+    for (uint32_t g = 0; g < hull_planes.size(); ++g) {
+        const HullPlane& h = hull_planes[g];
+        const double dp = h.nf[0] * double(X[0]) + h.nf[1] * double(X[1]) + h.nf[2] * double(X[2]) - h.offset;
+        if (dp < -near_steps * h.n_length) continue;
+        const i128 side = i128(h.n[0]) * (X[0] - h.a[0]) + i128(h.n[1]) * (X[1] - h.a[1]) + i128(h.n[2]) * (X[2] - h.a[2]);
+        entries.push_back(g << 2 | uint32_t(sign_of(side) + 1));
+        if (entries.size() > limit) return;
+    }
 }
 
 size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t count, bool merged, double* out,
@@ -1498,7 +1720,7 @@ size_t ChordTracer::Impl::fan(const Vec3& origin, const Vec3* targets, size_t co
 // length are left as they are).
 size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], const Vec3* targets, size_t count,
                                     bool merged, double* out, const float* clearances, float origin_clearance,
-                                    FanScratch& s) const {
+                                    FanScratch& s, const ChordTracer::HullSides* hull, size_t first_target) const {
     const size_t outputs = merged ? 1 : media;
     const uint64_t all_outputs = outputs >= 64 ? ~uint64_t(0) : (uint64_t(1) << outputs) - 1;
     size_t in_faces = 0;
@@ -1524,9 +1746,26 @@ size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], cons
             s.ray_target[n++] = next;
         }
         if (n == 0) break;
-        traverse(P, s, n);
+        // The rays whose ends lie beyond no hull plane, and near none
+        // in common (HullSides), are given the hull triangles' crossings
+        // directly (hull_crossings()); the others search their subtree.
+        uint32_t hull_rays = ~0u;
+        if (hull_split && hull != nullptr && !s.origin.hull_all) {
+            hull_rays = 0;
+            const uint32_t* near = s.origin.hull_near.data();
+            const size_t near_count = s.origin.hull_near.size();
+            for (size_t r = 0; r < n; ++r) {
+                const size_t point = first_target + s.ray_target[r];
+                const uint32_t b = hull->begin[point], e = hull->begin[point + 1];
+                const bool search = hull->beyond[point] != 0 ||
+                                    shares_hull_plane(near, near_count, hull->entries.data() + b, e - b);
+                hull_rays |= uint32_t(search) << r;
+            }
+        }
+        traverse(P, s, n, hull_rays);
         for (size_t r = 0; r < n; ++r) {
             const size_t target = s.ray_target[r];
+            if (((hull_rays >> r) & 1) == 0) hull_crossings(P, s.origin, s.rays[r]);
             sweep(s.rays[r], merged, length(sub(targets[target], origin)), out + target * outputs, s);
         }
     }
@@ -1544,7 +1783,7 @@ size_t ChordTracer::Impl::trace_fan(const Vec3& origin, const int64_t P[3], cons
 // instead (preparing them per block of 256 targets cost 3-4% of the
 // blocked time, per block of 64 9%) and swapped in turn into the scratch.
 void ChordTracer::Impl::columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
-                                const ColumnSink& sink, FanScratch& s) const {
+                                const ColumnSink& sink, FanScratch& s, const ChordTracer::HullSides* hull) const {
     const size_t outputs = merged ? 1 : media;
     thread_local std::vector<FanOrigin> origins;
     thread_local std::vector<std::array<int64_t, 3>> snapped;
@@ -1556,7 +1795,7 @@ void ChordTracer::Impl::columns(const Vec3* points, const float* clearances, uin
     const bool any = !triangles.empty();
     for (uint32_t j = j0; any && j < j1; ++j) {
         snapped[j - j0] = lattice.snap(points[j]);
-        prepare_origin(snapped[j - j0].data(), clearances ? clearances[j] : 0.0f, s);
+        prepare_origin(snapped[j - j0].data(), clearances ? clearances[j] : 0.0f, s, hull, j);
         std::swap(s.origin, origins[j - j0]);
     }
     for (uint32_t i0 = 0; i0 + 1 < j1; i0 += column_target_block) {
@@ -1566,7 +1805,7 @@ void ChordTracer::Impl::columns(const Vec3* points, const float* clearances, uin
             if (any) {
                 std::swap(s.origin, origins[j - j0]);
                 trace_fan(points[j], snapped[j - j0].data(), points + i0, count, merged, out.data(),
-                          clearances ? clearances + i0 : nullptr, clearances ? clearances[j] : 0.0f, s);
+                          clearances ? clearances + i0 : nullptr, clearances ? clearances[j] : 0.0f, s, hull, i0);
                 std::swap(s.origin, origins[j - j0]);
             }
             sink(j, i0, count, out.data());
@@ -1650,6 +1889,9 @@ ChordTracer::ChordTracer(const std::vector<const Solid*>& solids, const Grid& gr
     // LUCENT_NO_FACE_REGIONS set traces the chords in flat faces too, for
     // the test that compares the two ways and for timing them.
     impl_->use_regions = std::getenv("LUCENT_NO_FACE_REGIONS") == nullptr;
+    // LUCENT_NO_HULL_SPLIT set keeps the hull triangles in the one
+    // hierarchy (the tree before hull_sides()), likewise.
+    impl_->use_hull_split = std::getenv("LUCENT_NO_HULL_SPLIT") == nullptr;
     impl_->build(solids, grid);
 #if LUCENT_CHORDS_AVX2
     // LUCENT_NO_AVX2 set (to anything) keeps the baseline build, for the test
@@ -1680,10 +1922,53 @@ size_t ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, b
 }
 
 void ChordTracer::columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
-                          const ColumnSink& sink) const {
+                          const ColumnSink& sink, const HullSides* hull) const {
     if (j0 >= j1) return;
-    impl_->columns(points, clearances, j0, j1, merged, sink, thread_scratch());
+    impl_->columns(points, clearances, j0, j1, merged, sink, thread_scratch(), hull);
 }
+
+// A list of more than this many hull planes near a point marks it beyond
+// (HullSides): its chords search their subtree instead. A surface point
+// lies near the planes of its own triangles (a vertex's ring, a face
+// point's one or two); a voxel centre off a curved side can lie beyond
+// many.
+constexpr size_t hull_list_limit = 32;
+// hull_sides() tests every point against every hull plane: past this many
+// tests (a table's 65535 cells against 4096 planes) it marks every point
+// beyond instead, so that its time stays a fraction of the chords'.
+constexpr uint64_t hull_sides_max_tests = uint64_t(1) << 28;
+
+ChordTracer::HullSides ChordTracer::hull_sides(const Vec3* points, size_t count) const {
+    HullSides sides;
+    sides.begin.assign(count + 1, 0);
+    sides.beyond.assign(count, 0);
+    if (!impl_->hull_split) return sides;
+    if (uint64_t(count) * impl_->hull_planes.size() > hull_sides_max_tests) {
+        std::fill(sides.beyond.begin(), sides.beyond.end(), uint8_t(1));
+        return sides;
+    }
+    std::vector<std::vector<uint32_t>> lists(count);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t i = range.begin(); i < range.end(); ++i) {
+            const auto X = impl_->lattice.snap(points[i]);
+            const int64_t P[3] = {X[0], X[1], X[2]};
+            impl_->hull_list(P, lists[i], hull_list_limit);
+        }
+    });
+    for (size_t i = 0; i < count; ++i) {
+        bool beyond = lists[i].size() > hull_list_limit;
+        for (uint32_t e : lists[i]) beyond |= (e & 3) == 2;
+        if (beyond) {
+            sides.beyond[i] = 1;
+            lists[i].clear();
+        }
+        sides.begin[i + 1] = sides.begin[i] + uint32_t(lists[i].size());
+        sides.entries.insert(sides.entries.end(), lists[i].begin(), lists[i].end());
+    }
+    return sides;
+}
+
+size_t ChordTracer::hull_triangles() const { return impl_->hull_split ? impl_->triangles.size() - impl_->hull_first : 0; }
 
 // The squared distance from q to tri's edges, but those ending at vertex
 // `skip` (0..2; 3 skips none). Lattice coordinates are exact in double; the
@@ -1809,6 +2094,7 @@ ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& ce
     std::vector<Vec3> points(m);
     for (uint32_t i = 0; i < m; ++i) points[i] = cells.cells[i].endpoint(job.endpoints);
     const std::vector<float> clearances = tracer.end_clearances(points.data(), m);
+    const ChordTracer::HullSides hull = tracer.hull_sides(points.data(), m);
     // Column j: the fan from point j to the points before it, traced a
     // block of columns at a time (ChordTracer::columns()).
     const ChordTracer::ColumnSink store = [&](uint32_t j, uint32_t i0, uint32_t count, const double* values) {
@@ -1817,7 +2103,7 @@ ChordTable exact_chords(const std::vector<const Solid*>& solids, const Cells& ce
             for (size_t c = 0; c < channels; ++c) table.thickness[c][base + i] = float(values[size_t(i) * channels + c]);
     };
     chords_detail::for_each_column_block(m, column_block, job, [&](uint32_t j0, uint32_t j1) {
-        tracer.columns(points.data(), clearances.data(), j0, j1, job.merge_media, store);
+        tracer.columns(points.data(), clearances.data(), j0, j1, job.merge_media, store, &hull);
     });
     return table;
 }

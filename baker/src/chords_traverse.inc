@@ -13,7 +13,7 @@
 // conservatively: every decision is the exact path's, so all builds give
 // the same result to the bit. The macros are undefined at the end, ready
 // for the next width.
-void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_t count) const {
+void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_t count, uint32_t hull_rays) const {
     const double Pf[3] = {double(P[0]), double(P[1]), double(P[2])};
     const float o[3] = {float(P[0]), float(P[1]), float(P[2])};
     alignas(32) float inv[3][packet];
@@ -154,24 +154,13 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
                 // lies in it), which changes no part of the chord; t above
                 // is num / n . d rounded, which can fall below 1. (Checked
                 // after t, which drops most of them: with end clearances
-                // the filter has dropped all but those in the chord's plane.
-                // One branch: the comparisons' bits combined.)
-                const int64_t* d = ray.d;
-                const bool end_vertex = ((x.V[0][0] ^ d[0]) | (x.V[0][1] ^ d[1]) | (x.V[0][2] ^ d[2])) == 0 ||
-                                        ((x.V[1][0] ^ d[0]) | (x.V[1][1] ^ d[1]) | (x.V[1][2] ^ d[2])) == 0 ||
-                                        ((x.V[2][0] ^ d[0]) | (x.V[2][1] ^ d[1]) | (x.V[2][2] ^ d[2])) == 0;
-                if (end_vertex) continue;
+                // the filter has dropped all but those in the chord's plane.)
+                if (ends_at_vertex(x.V, ray.d)) continue;
                 // pos and neg are never both set.
                 int side0 = int((lanes.pos >> k) & 1) - int((lanes.neg >> k) & 1);
                 if (side0 == 0) {
                     if (!x.have_X) {
-                        for (size_t e = 0; e < 3; ++e) {
-                            const int64_t* A = x.V[e];
-                            const int64_t* B = x.V[(e + 1) % 3];
-                            x.X[e][0] = A[1] * B[2] - A[2] * B[1];
-                            x.X[e][1] = A[2] * B[0] - A[0] * B[2];
-                            x.X[e][2] = A[0] * B[1] - A[1] * B[0];
-                        }
+                        edge_products(x.V, x.X);
                         x.have_X = true;
                     }
                     if (!exact_sides(ray.d, x.V, x.X, side0)) continue;
@@ -223,7 +212,22 @@ void ChordTracer::Impl::LUCENT_TRAVERSE(const int64_t P[3], FanScratch& s, size_
             }
         }
     };
-    stack[top++] = StackEntry{0, root_mask};
+    if (hull_split) {
+        // The root's two subtrees (build()): the hull triangles' for the
+        // rays of hull_rays only.
+        const WideNode& node = wide[0];
+        for (uint32_t c = 0; c < 2; ++c) {
+            const uint32_t in = c == 0 ? root_mask : root_mask & hull_rays;
+            if (in == 0) continue;
+            const uint32_t mask = box_mask(node.lo[0][c], node.lo[1][c], node.lo[2][c], node.hi[0][c], node.hi[1][c],
+                                           node.hi[2][c], in);
+            if (mask == 0) continue;
+            if (node.count[c] == 0) stack[top++] = StackEntry{node.child[c], mask};
+            else leaf(node.child[c], node.count[c], mask);
+        }
+    } else {
+        stack[top++] = StackEntry{0, root_mask};
+    }
     while (top > 0) {
         const StackEntry entry = stack[--top];
         if (__builtin_popcount(entry.mask) <= int(single_ray_rays)) {

@@ -340,9 +340,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const lucent::ReferenceChordTracer reference(r.solid_ptrs, fast.surface_tolerance());
     const size_t media = fast.media();
     const std::vector<float> clearances = fast.end_clearances(points.data(), points.size());
+    const lucent::ChordTracer::HullSides hull = fast.hull_sides(points.data(), points.size());
     const double tolerance = 1e-6 * diagonal;
     for (bool merged : {false, true}) {
         const size_t outputs = merged ? 1 : media;
+        // The table's way: columns() with the clearances and the hull sides.
+        const size_t n = points.size();
+        std::vector<double> table(n * n * outputs, -1.0);
+        const lucent::ChordTracer::ColumnSink store = [&](uint32_t j, uint32_t i0, uint32_t count, const double* values) {
+            std::copy(values, values + size_t(count) * outputs, table.begin() + ptrdiff_t((size_t(j) * n + i0) * outputs));
+        };
+        fast.columns(points.data(), clearances.data(), 0, uint32_t(n), merged, store, &hull);
         std::vector<double> fan(points.size() * outputs), fan_clear(points.size() * outputs);
         for (size_t j = 1; j < points.size(); ++j) {
             fast.fan(points[j], points.data(), j, merged, fan.data());
@@ -359,6 +367,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                     if (got != one[m]) fail(s, scale, resolution, "fan() differs from thickness()", a, b, m, got, one[m]);
                     if (fan_clear[i * outputs + m] != got)
                         fail(s, scale, resolution, "fan() with end clearances differs", a, b, m, fan_clear[i * outputs + m], got);
+                    if (table[(j * n + i) * outputs + m] != got)
+                        fail(s, scale, resolution, "columns() with the hull sides differs from fan()", a, b, m,
+                             table[(j * n + i) * outputs + m], got);
                     if (!(got >= 0.0 && got <= chord * (1 + 1e-12)))
                         fail(s, scale, resolution, "thickness outside [0, the chord's length]", a, b, m, got, chord);
                     if (std::fabs(back[m] - got) > 1e-9 * diagonal)

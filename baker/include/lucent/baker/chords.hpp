@@ -140,8 +140,33 @@ public:
     // block of targets before the next block, so the part of the hierarchy
     // they cross stays in cache. Thread-safe (one sink call at a time per
     // calling thread).
+    // With hull, hull_sides() of the points: the same bits again, sooner
+    // (most chords skip the hull triangles' part of the hierarchy).
+    struct HullSides;
     void columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
-                 const ColumnSink& sink) const;
+                 const ColumnSink& sink, const HullSides* hull = nullptr) const;
+    // The triangles in a face of the convex hull of the mesh's vertices
+    // (its outermost surface: a box's sides, a bottle's outer wall but its
+    // concave parts, part of a torus's outer half) have every vertex, and
+    // so every surface point up to the rounding, on the inner side of their
+    // plane. A chord meets one only where an end lies beyond the plane or
+    // within surface_tolerance() (and two lattice steps) of it. Each
+    // point's hull planes within that distance, for columns(): a chord
+    // whose ends lie beyond none and near none in common skips the
+    // hierarchy's hull part (it can cross a hull triangle only at its
+    // origin, where the origin lies on one). A point beyond a hull plane
+    // (the rounding puts surface points up to a step off their triangle's
+    // plane, on either side) or near too many is marked beyond, and its
+    // chords search the hull part as fan()'s do.
+    struct HullSides {
+        std::vector<uint32_t> begin;    // point k's entries: entries[begin[k], begin[k + 1])
+        std::vector<uint32_t> entries;  // a hull plane's number << 2 | the point's side of it + 1 (0 inside)
+        std::vector<uint8_t> beyond;    // 1: the point is marked beyond (no entries)
+    };
+    HullSides hull_sides(const Vec3* points, size_t count) const;
+    // How many triangles are hull triangles in the sense above (0 when all
+    // or none are: the hierarchy is then not split). For tests and timing.
+    size_t hull_triangles() const;
     // For each point, a lower bound of half its distance to the nearest
     // triangle that does not have it as a vertex (half the distance less a
     // lattice step; 0 for a point on a face; in the tracer's own units):

@@ -952,6 +952,11 @@ TEST_CASE("columns traced a block of targets at a time give the bits of fans tra
         if (c.endpoints == Endpoints::centre) CHECK(beyond > 0);
         CHECK(beyond < m);
         if (c.endpoints == Endpoints::surface) CHECK(hull_sides.entries.size() > m / 2);
+        // Hull sides of fewer points than the columns are refused.
+        const ChordTracer::HullSides short_sides = tracer.hull_sides(points.data(), m / 2);
+        CHECK_THROWS_AS(tracer.columns(points.data(), nullptr, 0, m, false,
+                                       [](uint32_t, uint32_t, uint32_t, const double*) {}, &short_sides),
+                        Error);
         for (bool merged : {false, true}) {
             for (int mode : {0, 1, 2}) {
                 // 0: no clearances, 1: clearances, 2: clearances and hull sides.

@@ -1924,6 +1924,8 @@ size_t ChordTracer::fan(const Vec3& origin, const Vec3* targets, size_t count, b
 void ChordTracer::columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
                           const ColumnSink& sink, const HullSides* hull) const {
     if (j0 >= j1) return;
+    if (hull != nullptr && (hull->beyond.size() < j1 || hull->begin.size() < size_t(j1) + 1))
+        throw Error(Status::runtime, "columns(): hull sides of fewer points than the columns");
     impl_->columns(points, clearances, j0, j1, merged, sink, thread_scratch(), hull);
 }
 

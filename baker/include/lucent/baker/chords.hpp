@@ -140,8 +140,9 @@ public:
     // block of targets before the next block, so the part of the hierarchy
     // they cross stays in cache. Thread-safe (one sink call at a time per
     // calling thread).
-    // With hull, hull_sides() of the points: the same bits again, sooner
-    // (most chords skip the hull triangles' part of the hierarchy).
+    // With hull, hull_sides() of the points (at least j1 of them, else it
+    // throws): the same bits again, sooner (most chords skip the hull
+    // triangles' part of the hierarchy).
     struct HullSides;
     void columns(const Vec3* points, const float* clearances, uint32_t j0, uint32_t j1, bool merged,
                  const ColumnSink& sink, const HullSides* hull = nullptr) const;

@@ -20,6 +20,10 @@ PACKAGES="
   libzstd-dev libdeflate-dev libembree-dev
   libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri glslang-tools
 "
+# With --fuzz, clang and its libFuzzer runtime too, for real fuzzing
+# campaigns (-DLUCENT_BUILD_FUZZ=ON; the tests replay the fuzz targets'
+# inputs with any compiler and do not need them).
+if [ "${1:-}" = "--fuzz" ]; then PACKAGES="$PACKAGES clang libclang-rt-14-dev"; fi
 # Node.js runs the pinned tools in tools/node; any install that provides node and npm will do.
 command -v node >/dev/null 2>&1 || PACKAGES="$PACKAGES nodejs"
 command -v npm >/dev/null 2>&1 || PACKAGES="$PACKAGES npm"

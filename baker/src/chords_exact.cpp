@@ -3,6 +3,7 @@
 
 #include "chords_table.hpp"
 #include "hull_faces.hpp"
+#include "lattice_plane.hpp"
 
 #include "lucent/baker/error.hpp"
 #include "lucent/baker/vec3.hpp"
@@ -893,29 +894,19 @@ void ChordTracer::Impl::build_regions(double voxel_steps) {
     triangle_region.assign(triangles.size(), no_region);
     struct Key {
         uint16_t medium;
-        int64_t n[3];
-        i128 offset;
+        LatticePlane plane;
         uint32_t k;
     };
     std::vector<Key> keys(triangles.size());
     for (uint32_t k = 0; k < triangles.size(); ++k) {
         const ExactTriangle& tri = triangles[k];
-        Key& key = keys[k];
-        const int64_t g = std::gcd(std::gcd(tri.n[0], tri.n[1]), tri.n[2]);  // > 0: no degenerate triangles
-        key.medium = tri.medium;
-        for (size_t a = 0; a < 3; ++a) key.n[a] = tri.n[a] / g;
-        key.offset = i128(key.n[0]) * tri.v[0][0] + i128(key.n[1]) * tri.v[0][1] + i128(key.n[2]) * tri.v[0][2];
-        key.k = k;
+        const int64_t a[3] = {tri.v[0][0], tri.v[0][1], tri.v[0][2]};
+        keys[k] = Key{tri.medium, lattice_plane(tri.n, a), k};  // n != 0: no degenerate triangles
     }
-    const auto same_plane = [](const Key& a, const Key& b) {
-        return a.medium == b.medium && a.n[0] == b.n[0] && a.n[1] == b.n[1] && a.n[2] == b.n[2] &&
-               a.offset == b.offset;
-    };
+    const auto same_plane = [](const Key& a, const Key& b) { return a.medium == b.medium && a.plane == b.plane; };
     std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
         if (a.medium != b.medium) return a.medium < b.medium;
-        for (size_t c = 0; c < 3; ++c)
-            if (a.n[c] != b.n[c]) return a.n[c] < b.n[c];
-        if (a.offset != b.offset) return a.offset < b.offset;
+        if (!(a.plane == b.plane)) return a.plane < b.plane;
         return a.k < b.k;
     });
     // The longest side of the box around triangles triangle_at(0, count).

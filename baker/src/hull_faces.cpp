@@ -1,13 +1,12 @@
 #include "hull_faces.hpp"
 
+#include "lattice_plane.hpp"
+
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/convex_hull_3.h>
 
 #include <algorithm>
-#include <cstdlib>
-#include <numeric>
-#include <tuple>
 
 namespace lucent {
 namespace {
@@ -15,27 +14,6 @@ namespace {
 using i128 = __int128;
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = Kernel::Point_3;
-
-// An oriented plane: the normal divided by the gcd of its parts, and its
-// offset n . a, exactly. Equal keys are the same oriented plane.
-struct PlaneKey {
-    int64_t n[3];
-    i128 offset;
-    bool operator<(const PlaneKey& o) const {
-        return std::tie(n[0], n[1], n[2], offset) < std::tie(o.n[0], o.n[1], o.n[2], o.offset);
-    }
-    bool operator==(const PlaneKey& o) const {
-        return n[0] == o.n[0] && n[1] == o.n[1] && n[2] == o.n[2] && offset == o.offset;
-    }
-};
-
-PlaneKey plane_key(const int64_t n[3], const int64_t a[3], int sign) {
-    const int64_t g = std::gcd(std::gcd(std::llabs(n[0]), std::llabs(n[1])), std::llabs(n[2]));
-    PlaneKey k{};
-    for (size_t i = 0; i < 3; ++i) k.n[i] = sign * (n[i] / g);
-    k.offset = i128(k.n[0]) * a[0] + i128(k.n[1]) * a[1] + i128(k.n[2]) * a[2];
-    return k;
-}
 
 // (b - a) x (c - a) for lattice points: differences below 2^31, products
 // below 2^62, their differences below 2^63.
@@ -88,7 +66,7 @@ HullFaces hull_face_triangles(const std::vector<std::array<std::array<int32_t, 3
     for (const auto& p : points) cgal_points.emplace_back(double(p[0]), double(p[1]), double(p[2]));
     CGAL::Surface_mesh<Point> hull;
     CGAL::convex_hull_3(cgal_points.begin(), cgal_points.end(), hull);
-    std::vector<PlaneKey> faces;
+    std::vector<LatticePlane> faces;
     faces.reserve(hull.number_of_faces());
     for (const auto f : hull.faces()) {
         int64_t v[3][3];
@@ -103,7 +81,7 @@ HullFaces hull_face_triangles(const std::vector<std::array<std::array<int32_t, 3
         int64_t n[3];
         cross_of(v[0], v[1], v[2], n);
         if (n[0] == 0 && n[1] == 0 && n[2] == 0) continue;
-        faces.push_back(plane_key(n, v[0], 1));  // CGAL orients the hull's faces outward
+        faces.push_back(lattice_plane(n, v[0]));  // CGAL orients the hull's faces outward
     }
     std::sort(faces.begin(), faces.end());
     faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
@@ -113,8 +91,9 @@ HullFaces hull_face_triangles(const std::vector<std::array<std::array<int32_t, 3
         const int64_t* n = normals[t].data();
         if (n[0] == 0 && n[1] == 0 && n[2] == 0) continue;
         for (int sign : {1, -1}) {
-            const auto it = std::lower_bound(faces.begin(), faces.end(), plane_key(n, a, sign));
-            if (it == faces.end() || !(*it == plane_key(n, a, sign))) continue;
+            const LatticePlane plane = lattice_plane(n, a, sign);
+            const auto it = std::lower_bound(faces.begin(), faces.end(), plane);
+            if (it == faces.end() || !(*it == plane)) continue;
             uint32_t& k = number[size_t(it - faces.begin())];
             if (k == ~0u) k = marks.planes++;
             marks.sign[t] = int8_t(sign);
